@@ -1,0 +1,80 @@
+"""The one Policy interface shared by classical controllers and learned agents.
+
+A policy acts on a *batch* of observations ``[n_robots, obs_dim]`` laid out as
+:func:`sur_gym.world.observation_layout` documents, and returns actions ``[n_robots, 3]``
+in [-1, 1]. ``reset`` starts an episode for some of the robots (``mask``), giving their
+first observations, infos and, for planners that are allowed a map, their scenarios.
+What each policy may know beyond the observation is stated in ``docs/baselines.md``.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from sur_gym.world import observation_layout
+
+
+class ObservationLayoutError(ValueError):
+    """The observation does not have the layout the policy was built for."""
+
+
+class Policy(abc.ABC):
+    name: str = "policy"
+    version: str = "0"
+
+    def __init__(self, n_beams: int = 1):
+        self.n_beams = int(n_beams)
+        self.layout = observation_layout(self.n_beams)
+        self.obs_dim = self.layout["sensor_range"].stop
+
+    def check_obs(self, obs: np.ndarray) -> np.ndarray:
+        """Return ``obs`` as a float64 batch [n, obs_dim] or raise a clear error."""
+        arr = np.asarray(obs, dtype=np.float64)
+        if arr.ndim == 1:
+            arr = arr[None]
+        if arr.ndim != 2 or arr.shape[1] != self.obs_dim:
+            raise ObservationLayoutError(
+                f"{self.name}: observation has shape {np.shape(obs)}, expected (n, "
+                f"{self.obs_dim}) = the SUR-Obstacles-v0 layout with {self.n_beams} sensor "
+                f"beam(s); see sur_gym.world.observation_layout")
+        return arr
+
+    def field(self, obs: np.ndarray, name: str) -> np.ndarray:
+        return obs[:, self.layout[name]]
+
+    def reset(self, obs: np.ndarray, infos: Sequence[dict[str, Any]] | None = None,
+              scenarios: Sequence[Any] | None = None, mask: np.ndarray | None = None) -> None:
+        """Start an episode for the robots in ``mask`` (default: all)."""
+        self.check_obs(obs)
+
+    @abc.abstractmethod
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Actions [n, 3] for observations [n, obs_dim]."""
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        return self.act(obs)
+
+
+_REGISTRY: dict[str, Callable[..., Policy]] = {}
+
+
+def register_policy(name: str, factory: Callable[..., Policy]) -> None:
+    _REGISTRY[name] = factory
+
+
+def known_policies() -> list[str]:
+    return sorted(_REGISTRY)
+
+
+def make_policy(name: str, **kwargs: Any) -> Policy:
+    """A registered policy by name; an unknown name lists the known ones."""
+    try:
+        factory = _REGISTRY[name]
+    except KeyError:
+        raise ValueError(f"unknown policy {name!r}; known policies: "
+                       f"{', '.join(known_policies()) or '(none)'}") from None
+    return factory(**kwargs)

@@ -1,0 +1,87 @@
+"""Reference paths from waypoints (straight segments) and the tracking errors of eq. (14).
+
+A robot's path is ``waypoints [max_waypoints, 3]`` with a count and the cumulative arc
+length at each waypoint. The projection keeps a per-robot segment index that only moves
+forward (searching a short window ahead), so a path that doubles back on itself is
+followed in order instead of jumping to a later, nearer segment.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+SEARCH_WINDOW = 3  # segments ahead of the current one considered by the projection
+
+
+def cumulative_length(waypoints: np.ndarray) -> np.ndarray:
+    seg = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+    return np.concatenate([[0.0], np.cumsum(seg)])
+
+
+@numba.njit(cache=True)
+def project(px, py, pz, wps, cum, n_wp, seg_hint, out):
+    """Project a point on the path. Writes ``out = [closest x, y, z, tangent x, y, z,
+    arc length s, distance]`` and returns the (new, never smaller) segment index."""
+    best_d2 = np.inf
+    best_seg = seg_hint
+    last = min(n_wp - 2, seg_hint + SEARCH_WINDOW)
+    for k in range(seg_hint, last + 1):
+        x0, y0, z0 = wps[k, 0], wps[k, 1], wps[k, 2]
+        dx, dy, dz = wps[k + 1, 0] - x0, wps[k + 1, 1] - y0, wps[k + 1, 2] - z0
+        l2 = dx * dx + dy * dy + dz * dz
+        s = ((px - x0) * dx + (py - y0) * dy + (pz - z0) * dz) / l2 if l2 > 0 else 0.0
+        s = min(1.0, max(0.0, s))
+        cx, cy, cz = x0 + s * dx, y0 + s * dy, z0 + s * dz
+        d2 = (px - cx) ** 2 + (py - cy) ** 2 + (pz - cz) ** 2
+        if d2 < best_d2 - 1e-12:
+            best_d2 = d2
+            best_seg = k
+            ln = math.sqrt(l2) if l2 > 0 else 1.0
+            out[0], out[1], out[2] = cx, cy, cz
+            out[3], out[4], out[5] = dx / ln, dy / ln, dz / ln
+            out[6] = cum[k] + s * math.sqrt(l2)
+    out[7] = math.sqrt(best_d2)
+    return best_seg
+
+
+@numba.njit(cache=True)
+def point_at(wps, cum, n_wp, s, out):
+    """The path point at arc length s (clamped to the path)."""
+    total = cum[n_wp - 1]
+    s = min(total, max(0.0, s))
+    k = 0
+    while k < n_wp - 2 and cum[k + 1] < s:
+        k += 1
+    seg_len = cum[k + 1] - cum[k]
+    f = (s - cum[k]) / seg_len if seg_len > 0 else 0.0
+    for j in range(3):
+        out[j] = wps[k, j] + f * (wps[k + 1, j] - wps[k, j])
+
+
+def tracking_errors(position, closest, tangent):
+    """Eq. (14): along-track x_e, cross-track y_e (horizontal) and vertical z_e errors of
+    ``position`` against the path point ``closest`` whose segment heading is beta."""
+    position, closest, tangent = (np.asarray(a, float) for a in (position, closest, tangent))
+    beta = np.arctan2(tangent[..., 1], tangent[..., 0])
+    dx = position[..., 0] - closest[..., 0]
+    dy = position[..., 1] - closest[..., 1]
+    x_e = dx * np.cos(beta) + dy * np.sin(beta)
+    y_e = -dx * np.sin(beta) + dy * np.cos(beta)
+    z_e = position[..., 2] - closest[..., 2]
+    return x_e, y_e, z_e
+
+
+def distance_to_polyline(points: np.ndarray, waypoints: np.ndarray) -> np.ndarray:
+    """Exact distance of each point [T, 3] to the whole polyline (vectorised; metrics)."""
+    points = np.asarray(points, float)
+    a = np.asarray(waypoints, float)[:-1]
+    b = np.asarray(waypoints, float)[1:]
+    ab = b - a
+    l2 = np.maximum((ab * ab).sum(axis=1), 1e-18)
+    ap = points[:, None, :] - a[None, :, :]
+    s = np.clip((ap * ab[None]).sum(axis=2) / l2[None], 0.0, 1.0)
+    closest = a[None] + s[..., None] * ab[None]
+    return np.sqrt(((points[:, None, :] - closest) ** 2).sum(axis=2)).min(axis=1)

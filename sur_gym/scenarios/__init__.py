@@ -1,0 +1,300 @@
+"""Scenarios: schema, the six shipped layouts, the procedural generator and the loader.
+
+Usage::
+
+    from sur_gym.scenarios import load_scenario, scenario_source
+    s = load_scenario("table3")                  # a shipped name
+    s = load_scenario("my_layout.yaml")          # a user file (.yaml, .yml or .json)
+    s = load_scenario("procedural-hard@7")       # one frozen generated instance
+    src = scenario_source("procedural-medium")   # a new layout at every sample(rng)
+
+Every failure (bad file, unknown name, invalid content) raises :class:`ScenarioError`.
+See ``docs/scenarios.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Mapping
+from importlib import resources
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from pydantic import ValidationError
+
+from sur_gym.scenarios.procedural import PROCEDURAL_LEVELS, generate_procedural
+from sur_gym.scenarios.schema import (
+    MIN_WAYPOINT_SPACING_M,
+    OBSTACLE_CLEARANCE_M,
+    ROBOT_START_SPACING_M,
+    SCHEMA_ID,
+    Bounds,
+    CircleMotion,
+    CurrentSpec,
+    CylinderObstacle,
+    DisturbanceSpec,
+    ForceNoiseSpec,
+    LinearMotion,
+    Motion,
+    Obstacle,
+    OpenWater,
+    PoolBounds,
+    RobotSpec,
+    Scenario,
+    ShuttleMotion,
+    SphereObstacle,
+    StaticMotion,
+    UncertaintySpec,
+    Vec3,
+)
+
+__all__ = [
+    "MIN_WAYPOINT_SPACING_M",
+    "OBSTACLE_CLEARANCE_M",
+    "PROCEDURAL_LEVELS",
+    "ROBOT_START_SPACING_M",
+    "SCHEMA_ID",
+    "SHIPPED_SCENARIOS",
+    "Bounds",
+    "CircleMotion",
+    "CurrentSpec",
+    "CylinderObstacle",
+    "DisturbanceSpec",
+    "ForceNoiseSpec",
+    "LinearMotion",
+    "Motion",
+    "Obstacle",
+    "OpenWater",
+    "PoolBounds",
+    "RobotSpec",
+    "Scenario",
+    "ScenarioError",
+    "ScenarioSource",
+    "ShuttleMotion",
+    "SphereObstacle",
+    "StaticMotion",
+    "UncertaintySpec",
+    "Vec3",
+    "generate_procedural",
+    "load_scenario",
+    "scenario_source",
+    "shipped_scenario_path",
+    "validate_scenario_dict",
+]
+
+SHIPPED_SCENARIOS: tuple[str, ...] = (
+    "table3",
+    "case1_tracking",
+    "case2_static",
+    "case3_moving",
+    "pool_tracking",
+    "pool_obstacles",
+)
+
+_PROCEDURAL_RE = re.compile(r"^procedural-(?P<level>[A-Za-z_]+)(?:@(?P<seed>.*))?$")
+_FILE_SUFFIXES = (".yaml", ".yml", ".json")
+# discriminator tags pydantic inserts into error locations; no field has these names
+_UNION_TAGS = frozenset(
+    {"sphere", "cylinder", "static", "linear", "shuttle", "circle", "pool", "open_water"}
+)
+
+
+class ScenarioError(ValueError):
+    """An invalid, unreadable or unknown scenario. ``errors`` holds one line per problem."""
+
+    def __init__(self, message: str, errors: list[str] | None = None):
+        super().__init__(message)
+        self.errors = list(errors) if errors else [message]
+
+
+def _syntax_help() -> str:
+    return (
+        f"shipped scenarios: {', '.join(SHIPPED_SCENARIOS)}; procedural: "
+        f"'procedural-<level>' or 'procedural-<level>@<seed>' with level in "
+        f"{', '.join(PROCEDURAL_LEVELS)}; or a path to a .yaml/.yml/.json file"
+    )
+
+
+def _format_loc(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in _UNION_TAGS:
+            continue
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _format_error(err: Mapping[str, Any]) -> list[str]:
+    loc = _format_loc(tuple(err.get("loc", ())))
+    kind = err.get("type", "")
+    msg = str(err.get("msg", ""))
+    if kind == "scenario_invalid":  # already "<path>: <problem>" lines
+        return msg.splitlines()
+    if kind == "extra_forbidden":
+        key = loc.rsplit(".", 1)[-1] if loc else "?"
+        msg = f"unknown key '{key}' is not allowed"
+    elif kind == "missing":
+        msg = "required field is missing"
+    elif kind == "union_tag_not_found":
+        msg = f"missing the 'type' key ({msg})"
+    elif kind == "union_tag_invalid":
+        msg = f"unknown type: {msg}"
+    elif "input" in err and not isinstance(err["input"], (dict, list, tuple)):
+        msg = f"{msg} (got {err['input']!r})"
+    return [f"{loc}: {msg}" if loc else msg]
+
+
+def _error(prefix: str, lines: list[str]) -> ScenarioError:
+    body = "\n".join(f"  - {line}" for line in lines)
+    return ScenarioError(f"{prefix}: invalid scenario:\n{body}", lines)
+
+
+def validate_scenario_dict(data: Any, source: str = "<dict>") -> Scenario:
+    """Validate a mapping into a Scenario; every problem raises ScenarioError."""
+    if not isinstance(data, Mapping):
+        raise ScenarioError(
+            f"{source}: a scenario must be a mapping of fields, got {type(data).__name__}"
+        )
+    name = data.get("name")
+    prefix = f"scenario '{name}'" if isinstance(name, str) else "scenario"
+    if source != "<dict>":
+        prefix += f" ({source})"
+    try:
+        return Scenario.model_validate(dict(data))
+    except ValidationError as exc:
+        lines: list[str] = []
+        for err in exc.errors(include_url=False):
+            lines.extend(_format_error(err))
+        raise _error(prefix, lines) from None
+
+
+def shipped_scenario_path(name: str) -> Path:
+    """Path of the YAML file of a shipped scenario."""
+    if name not in SHIPPED_SCENARIOS:
+        raise ScenarioError(f"unknown shipped scenario '{name}'; {_syntax_help()}")
+    return Path(str(resources.files("sur_gym.scenarios") / "data" / f"{name}.yaml"))
+
+
+def _load_file(path: Path) -> Scenario:
+    if not path.is_file():
+        raise ScenarioError(f"scenario file not found: {path}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario file {path}: {exc}") from None
+    try:
+        if path.suffix.lower() == ".json":
+            data = json.loads(text)
+        else:
+            data = yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        raise ScenarioError(f"cannot parse scenario file {path}: {exc}") from None
+    return validate_scenario_dict(data, source=str(path))
+
+
+def _parse_procedural(spec: str) -> tuple[str, int | None] | None:
+    m = _PROCEDURAL_RE.match(spec)
+    if m is None:
+        return None
+    level, seed_text = m.group("level"), m.group("seed")
+    if level not in PROCEDURAL_LEVELS:
+        raise ScenarioError(
+            f"unknown procedural level '{level}' in '{spec}': use one of "
+            f"{', '.join(PROCEDURAL_LEVELS)}"
+        )
+    if seed_text is None:
+        return level, None
+    if not seed_text.isdigit():
+        raise ScenarioError(
+            f"bad procedural seed in '{spec}': expected 'procedural-{level}@<non-negative integer>'"
+        )
+    return level, int(seed_text)
+
+
+def load_scenario(spec: Scenario | Mapping[str, Any] | str | PathLike[str]) -> Scenario:
+    """Resolve ``spec`` to one validated Scenario.
+
+    ``spec``: a Scenario (returned as is), a dict (validated), a shipped name, a path to
+    a .yaml/.yml/.json file, or ``"procedural-<level>@<seed>"``. A procedural spec
+    without a seed has no single layout: use :func:`scenario_source` for it.
+    """
+    if isinstance(spec, Scenario):
+        return spec
+    if isinstance(spec, Mapping):
+        return validate_scenario_dict(spec)
+    if isinstance(spec, PathLike):
+        return _load_file(Path(spec))
+    if not isinstance(spec, str):
+        raise ScenarioError(
+            f"cannot load a scenario from a {type(spec).__name__}; {_syntax_help()}"
+        )
+    if spec in SHIPPED_SCENARIOS:
+        return _load_file(shipped_scenario_path(spec))
+    proc = _parse_procedural(spec)
+    if proc is not None:
+        level, seed = proc
+        if seed is None:
+            raise ScenarioError(
+                f"'{spec}' draws a new layout at every reset; use "
+                f"scenario_source('{spec}') or give a seed: "
+                f"'procedural-{level}@<seed>'"
+            )
+        return generate_procedural(level, seed)
+    path = Path(spec).expanduser()
+    if path.suffix.lower() in _FILE_SUFFIXES or path.is_file():
+        return _load_file(path)
+    raise ScenarioError(f"unknown scenario '{spec}'; {_syntax_help()}")
+
+
+class ScenarioSource:
+    """Where an environment gets its scenario at each reset.
+
+    ``sample(rng)`` returns the fixed Scenario for a fixed spec, or a fresh layout drawn
+    only from ``rng`` for ``"procedural-<level>"``.
+    """
+
+    def __init__(self, name: str, scenario: Scenario | None = None, level: str | None = None):
+        if (scenario is None) == (level is None):
+            raise ValueError("ScenarioSource needs exactly one of scenario and level")
+        self.name = name
+        self.level = level
+        self._scenario = scenario
+
+    @property
+    def is_procedural(self) -> bool:
+        return self.level is not None
+
+    @property
+    def scenario(self) -> Scenario | None:
+        """The fixed scenario (None for a procedural source)."""
+        return self._scenario
+
+    def sample(self, rng: np.random.Generator) -> Scenario:
+        if self._scenario is not None:
+            return self._scenario
+        assert self.level is not None
+        return generate_procedural(self.level, rng)
+
+    def __repr__(self) -> str:
+        kind = f"procedural level={self.level!r}" if self.is_procedural else "fixed"
+        return f"ScenarioSource({self.name!r}, {kind})"
+
+
+def scenario_source(spec: Any) -> ScenarioSource:
+    """A :class:`ScenarioSource` for anything :func:`load_scenario` accepts, plus
+    ``"procedural-<level>"`` (a new layout at every sample)."""
+    if isinstance(spec, ScenarioSource):
+        return spec
+    if isinstance(spec, str):
+        proc = _parse_procedural(spec)
+        if proc is not None and proc[1] is None:
+            return ScenarioSource(f"procedural-{proc[0]}", level=proc[0])
+    scenario = load_scenario(spec)
+    return ScenarioSource(scenario.name, scenario=scenario)

@@ -1,0 +1,155 @@
+"""Forward ultrasonic range sensor (JSN-SR04T class, paper Sect. 2.2).
+
+Each beam is a cone with its apex at the mount point on the hull and its axis fixed in
+the body frame. A reading is the distance to the nearest echo inside the cone (obstacles,
+other robots, pool walls, floor and the water surface), then quantised to the resolution,
+with Gaussian noise and random dropouts. Echoes closer than the blind zone are lost
+(the next echo beyond it is reported), echoes beyond the maximum range are not detected;
+a missing echo reads as ``max_range_m``. The
+sensor samples at ``rate_hz`` and holds its last reading between samples.
+
+Geometry: for a sphere the nearest point inside the cone is exact (along the centre
+direction when it lies in the cone, else on the cone's boundary ray nearest to it). A
+vertical cylinder is treated as the sphere of its radius centred on its axis at the height
+where the beam axis passes it (clamped to the cylinder's extent): exact for a level beam,
+an approximation for pitched beams. Obstacles scatter diffusely (any part inside the
+cone echoes); smooth planes (pool walls, floor, the water surface) reflect specularly and
+echo only when their normal lies inside the cone, at the perpendicular distance, so a
+level beam near the surface does not see the surface at grazing incidence.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numba
+import numpy as np
+
+from sur_gym.obstacles import KIND_SPHERE, O_HALF_HEIGHT, O_KIND, O_RADIUS
+from sur_gym.parameters import HULL_RADIUS_M
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorConfig:
+    """Ultrasonic sensor set; the default is the paper's single forward sensor."""
+
+    directions: tuple[tuple[float, float, float], ...] = ((1.0, 0.0, 0.0),)  # body frame
+    mount_m: tuple[float, float, float] = (HULL_RADIUS_M, 0.0, 0.0)  # body frame
+    cone_angle_rad: float = math.radians(45.0)  # full angle, "under 50 degrees"
+    min_range_m: float = 0.20  # blind zone of the transducer
+    max_range_m: float = 4.5
+    resolution_m: float = 0.005
+    noise_std_m: float = 0.005
+    dropout_probability: float = 0.02
+    rate_hz: float = 10.0
+
+    def __post_init__(self):
+        problems = []
+        if len(self.directions) < 1:
+            problems.append("directions: at least one beam is needed")
+        for k, d in enumerate(self.directions):
+            if len(d) != 3 or not all(math.isfinite(x) for x in d) or math.hypot(*d) < 1e-9:
+                problems.append(f"directions[{k}]: must be a finite non-zero 3-vector")
+        if not 0.0 < self.cone_angle_rad < math.pi:
+            problems.append("cone_angle_rad: must be in (0, pi)")
+        if not 0.0 <= self.min_range_m < self.max_range_m:
+            problems.append("min_range_m/max_range_m: need 0 <= min < max")
+        if self.resolution_m < 0 or self.noise_std_m < 0:
+            problems.append("resolution_m and noise_std_m must be >= 0")
+        if not 0.0 <= self.dropout_probability <= 1.0:
+            problems.append("dropout_probability: must be in [0, 1]")
+        if not self.rate_hz > 0:
+            problems.append("rate_hz: must be > 0")
+        if problems:
+            raise ValueError("invalid SensorConfig: " + "; ".join(problems))
+
+    @property
+    def n_beams(self) -> int:
+        return len(self.directions)
+
+    def unit_directions(self) -> np.ndarray:
+        d = np.asarray(self.directions, dtype=float)
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+    def packed(self) -> np.ndarray:
+        """Scalar settings for the kernel: half angle, min, max, resolution, noise,
+        dropout, period, mount x, y, z."""
+        return np.array([0.5 * self.cone_angle_rad, self.min_range_m, self.max_range_m,
+                         self.resolution_m, self.noise_std_m, self.dropout_probability,
+                         1.0 / self.rate_hz, *self.mount_m])
+
+
+SP_HALF_ANGLE, SP_MIN, SP_MAX, SP_RES, SP_NOISE, SP_DROPOUT, SP_PERIOD, SP_MOUNT = range(8)
+
+
+@numba.njit(cache=True, inline="always")
+def sphere_range(ax, ay, az, bx, by, bz, cos_half, half, cx, cy, cz, radius):
+    """Distance from apex a along unit axis b to the nearest point of a sphere inside the
+    cone of half angle ``half``; inf if the sphere misses the cone."""
+    dx, dy, dz = cx - ax, cy - ay, cz - az
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if dist <= radius:
+        return 0.0
+    cos_alpha = (dx * bx + dy * by + dz * bz) / dist
+    if cos_alpha >= cos_half:
+        return dist - radius
+    alpha = math.acos(min(1.0, max(-1.0, cos_alpha)))
+    gamma = alpha - half  # angle between the nearest boundary ray and the centre direction
+    sin_g = math.sin(gamma)
+    if gamma >= 0.5 * math.pi or dist * sin_g > radius:
+        return np.inf
+    return dist * math.cos(gamma) - math.sqrt(radius * radius - (dist * sin_g) ** 2)
+
+
+@numba.njit(cache=True, inline="always")
+def plane_range(h, cos_alpha, cos_half):
+    """Echo of a smooth plane (wall, floor, water surface) at perpendicular distance h:
+    specular, so it returns only when the plane's normal lies inside the cone (angle
+    alpha between the axis and the direction toward the plane at most the half angle)."""
+    if h <= 0.0:
+        return 0.0
+    return h if cos_alpha >= cos_half else np.inf
+
+
+@numba.njit(cache=True)
+def true_range(ax, ay, az, bx, by, bz, half, min_range, obstacles, centers, n_obs, peers,
+               n_peers, hull_radius, bounds):
+    """Nearest echo at or beyond ``min_range`` in one cone: obstacles (rows + current
+    centres), peer robots (spheres of the hull radius, positions [n_peers, 3]) and the
+    bounding planes. Echoes inside the blind zone are lost in the transducer's ringing;
+    a farther echo behind them is still received."""
+    cos_half = math.cos(half)
+    best = np.inf
+    for k in range(n_obs):
+        row = obstacles[k]
+        cx, cy, cz = centers[k, 0], centers[k, 1], centers[k, 2]
+        if int(row[O_KIND]) != KIND_SPHERE:
+            # the cylinder's axis point at the beam axis height, clamped to its extent
+            horiz = math.hypot(cx - ax, cy - ay)
+            bh = math.hypot(bx, by)
+            zc = az + (bz / bh) * horiz if bh > 1e-9 else az
+            hh = row[O_HALF_HEIGHT]
+            cz = min(cz + hh, max(cz - hh, zc))
+        r = sphere_range(ax, ay, az, bx, by, bz, cos_half, half, cx, cy, cz, row[O_RADIUS])
+        if min_range <= r < best:
+            best = r
+    for j in range(n_peers):
+        r = sphere_range(ax, ay, az, bx, by, bz, cos_half, half, peers[j, 0], peers[j, 1],
+                         peers[j, 2], hull_radius)
+        if min_range <= r < best:
+            best = r
+    # six planes: toward -x, -y, -z (lower corner) and +x, +y, +z (upper corner)
+    apex = (ax, ay, az)
+    axis = (bx, by, bz)
+    for k in range(3):
+        lo, hi = bounds[k], bounds[3 + k]
+        if math.isfinite(lo):
+            r = plane_range(apex[k] - lo, -axis[k], cos_half)
+            if min_range <= r < best:
+                best = r
+        if math.isfinite(hi):
+            r = plane_range(hi - apex[k], axis[k], cos_half)
+            if min_range <= r < best:
+                best = r
+    return best

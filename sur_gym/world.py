@@ -1,0 +1,595 @@
+"""The batched world: N robots, their scenes, one numba kernel per control step.
+
+Every face of the simulator (the single env, the native vector env, the multi-robot
+PettingZoo env) owns one ``World`` and differs only in how many robots it loads and how
+they are grouped. Robots in the same *group* share a scene and see each other as moving
+obstacles (spheres of the hull radius) through their sensors; robots in different
+groups never interact. Arrays are shaped ``[n_robots, ...]``.
+
+A control step (default 0.1 s, the sensor's 10 Hz) for each live robot: advance the
+current and disturbance force, allocate thrust, integrate the dynamics with RK4
+substeps; then, once every robot has moved, move the obstacles, measure clearances and
+collisions, sample the sensor, project on the path, write the observation and the
+reward terms.
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from collections.abc import Sequence
+
+import numba
+import numpy as np
+
+from sur_gym import currents, dynamics, obstacles, path, sensor
+from sur_gym.noise import normal, seed_stream, uniform
+from sur_gym.parameters import DEFAULT_PARAMS, SURParams
+
+# ----- observation layout (named slices; classical controllers read these) -------------
+_OBS_FIELDS = (
+    ("velocity_body_mps", 3),  # u, v, w (over ground, body frame)
+    ("angular_velocity_radps", 3),  # p, q, r
+    ("attitude", 4),  # roll phi, pitch theta (rad), sin(psi), cos(psi)
+    ("depth_m", 1),  # -z, from the depth sensor
+    ("cross_track_body_m", 3),  # robot -> nearest path point, body frame
+    ("lookahead_body_m", 3),  # robot -> path point lookahead_m further along, body frame
+    ("path_tangent_body", 3),  # unit tangent of the current path segment, body frame
+    ("target_body_m", 3),  # robot -> final target, body frame
+    ("progress", 1),  # arc length of the nearest path point / path length
+    ("previous_action", 3),  # last command after saturation
+)
+
+
+def observation_layout(n_beams: int = 1) -> dict[str, slice]:
+    """Name -> slice of the flat observation vector; the sensor ranges come last,
+    normalised to [0, 1] by the maximum range (1 = no echo)."""
+    out, start = {}, 0
+    for name, size in (*_OBS_FIELDS, ("sensor_range", n_beams)):
+        out[name] = slice(start, start + size)
+        start += size
+    return out
+
+
+OBS_BASE_SIZE = sum(size for _, size in _OBS_FIELDS)
+
+# ----- reward terms (weights are env arguments, the terms sum to the reward) ------------
+REWARD_TERMS = ("progress", "path_error", "time", "effort", "smoothness", "proximity",
+                "collision", "reached")
+R_PROGRESS, R_PATH, R_TIME, R_EFFORT, R_SMOOTH, R_PROXIMITY, R_COLLISION, R_REACHED = range(8)
+
+# ----- per-step metrics -----------------------------------------------------------------
+METRICS = ("time_s", "path_distance_m", "along_track_m", "min_clearance_m", "obstacle_active",
+           "x_e_m", "y_e_m", "z_e_m", "target_distance_m", "speed_mps", "reward")
+(M_TIME, M_PATH_DIST, M_ALONG, M_CLEARANCE, M_ACTIVE, M_XE, M_YE, M_ZE, M_TARGET_DIST,
+ M_SPEED, M_REWARD) = range(11)
+
+# scalar settings packed for the kernel
+K_DT, K_SUBSTEPS, K_HULL, K_LOOKAHEAD, K_SAFETY_BAND = range(5)
+
+# Per-robot scalars live in one float table [n_robots, TABLE_SIZE] and one int table
+# [n_robots, ITABLE_SIZE]: few kernel arguments keep numba's call overhead small (it
+# dominates a single env's step). ``World`` exposes named views into both.
+T_COEF = 0
+T_DIST_PAR = T_COEF + dynamics.COEF_SIZE
+T_DIST_STATE = T_DIST_PAR + currents.DIST_PARAM_SIZE
+T_TARGET = T_DIST_STATE + currents.DIST_STATE_SIZE  # 3
+T_TARGET_RADIUS = T_TARGET + 3
+T_ACTIVATION = T_TARGET_RADIUS + 1
+T_TIME_LIMIT = T_ACTIVATION + 1
+T_SENSOR_NEXT = T_TIME_LIMIT + 1
+T_TIME = T_SENSOR_NEXT + 1
+T_PREV_ACTION = T_TIME + 1  # 3
+T_S_ALONG = T_PREV_ACTION + 3
+T_BOUNDS = T_S_ALONG + 1  # 6
+TABLE_SIZE = T_BOUNDS + obstacles.BOUNDS_FIELDS
+I_N_OBS, I_N_WP, I_SEG, I_GROUP_START, I_GROUP_END = range(5)
+ITABLE_SIZE = 5
+F_COLLISION, F_REACHED = 0, 1
+
+
+@numba.njit(cache=True, inline="always")
+def _to_world(rot, x, y, z):
+    """Body vector to world frame with the row-major rotation 9-tuple."""
+    return (rot[0] * x + rot[1] * y + rot[2] * z,
+            rot[3] * x + rot[4] * y + rot[5] * z,
+            rot[6] * x + rot[7] * y + rot[8] * z)
+
+
+@numba.njit(cache=True)
+def _integrate_range(lo, hi, integrate, actions, state, table, streams, settings):
+    """Dynamics of the live robots lo..hi-1 over one control step."""
+    dt = settings[K_DT]
+    substeps = int(settings[K_SUBSTEPS])
+    work = np.empty((6, dynamics.STATE_SIZE))
+    levels = np.empty(3)
+    current = np.empty(3)
+    force = np.empty(3)
+    for i in range(lo, hi):
+        if not integrate[i]:
+            continue
+        row = table[i]
+        currents.advance_disturbance(row[T_DIST_PAR:T_DIST_STATE],
+                                     row[T_DIST_STATE:T_TARGET], streams, i, dt, current, force)
+        dynamics.allocate(actions[i], levels)
+        dynamics.rk4_advance(state[i], levels, row[T_COEF:T_DIST_PAR], current, force, dt,
+                             substeps, work)
+        row[T_TIME] += dt
+
+
+@numba.njit(cache=True)
+def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, streams, obst,
+                   wps, cum, sens_par, beam_dirs, sensor_hold, weights, settings, obs, terms,
+                   flags, metrics):
+    """Perception, path projection, observation and reward of robots lo..hi-1.
+
+    ``with_reward[i]`` is False for a robot observed right after its reset: its reward
+    terms are zero and its arc length becomes the progress origin."""
+    n = state.shape[0]
+    dt = settings[K_DT]
+    hull = settings[K_HULL]
+    max_obs = obst.shape[1]
+    centers = np.empty((max(max_obs, 1), 3))
+    peers = np.empty((n, 3))
+    proj = np.empty(8)
+    ahead = np.empty(3)
+    half = sens_par[sensor.SP_HALF_ANGLE]
+    r_min, r_max = sens_par[sensor.SP_MIN], sens_par[sensor.SP_MAX]
+    n_beams = beam_dirs.shape[0]
+    base = obs.shape[1] - n_beams
+    for i in range(lo, hi):
+        if not observe[i]:
+            continue
+        row = table[i]
+        irow = itable[i]
+        bounds_i = row[T_BOUNDS:TABLE_SIZE]
+        t_i = row[T_TIME]
+        n_obs_i = irow[I_N_OBS]
+        n_wp_i = irow[I_N_WP]
+        px, py, pz = state[i, 0], state[i, 1], state[i, 2]
+        rot = dynamics.rotation_entries(state[i, 3], state[i, 4], state[i, 5])
+        # obstacles now, clearance, activation
+        clearance = obstacles.bounds_distance(px, py, pz, bounds_i) - hull
+        nearest_obstacle = np.inf
+        for k in range(n_obs_i):
+            obstacles.obstacle_center(obst[i, k], t_i, centers[k])
+            d = obstacles.surface_distance(px, py, pz, int(obst[i, k, obstacles.O_KIND]),
+                                           centers[k, 0], centers[k, 1], centers[k, 2],
+                                           obst[i, k, obstacles.O_RADIUS],
+                                           obst[i, k, obstacles.O_HALF_HEIGHT])
+            nearest_obstacle = min(nearest_obstacle, d)
+        n_peers = 0
+        for j in range(irow[I_GROUP_START], irow[I_GROUP_END]):
+            if j != i:
+                peers[n_peers, 0] = state[j, 0]
+                peers[n_peers, 1] = state[j, 1]
+                peers[n_peers, 2] = state[j, 2]
+                n_peers += 1
+                d = math.sqrt((px - state[j, 0]) ** 2 + (py - state[j, 1]) ** 2
+                              + (pz - state[j, 2]) ** 2) - hull
+                nearest_obstacle = min(nearest_obstacle, d)
+        clearance = min(clearance, nearest_obstacle - hull)
+        # sensor: sample when due, hold otherwise
+        if t_i >= row[T_SENSOR_NEXT] - 1e-9:
+            mx, my, mz = _to_world(rot, sens_par[sensor.SP_MOUNT], sens_par[sensor.SP_MOUNT + 1],
+                                   sens_par[sensor.SP_MOUNT + 2])
+            mx, my, mz = px + mx, py + my, pz + mz
+            for b in range(n_beams):
+                bx, by, bz = _to_world(rot, beam_dirs[b, 0], beam_dirs[b, 1], beam_dirs[b, 2])
+                r_true = sensor.true_range(mx, my, mz, bx, by, bz, half, r_min, obst[i],
+                                           centers, n_obs_i, peers, n_peers, hull, bounds_i)
+                xi = normal(streams, i)
+                drop = uniform(streams, i) < sens_par[sensor.SP_DROPOUT]
+                if drop or r_true > r_max:
+                    reading = r_max
+                else:
+                    reading = r_true + sens_par[sensor.SP_NOISE] * xi
+                    res = sens_par[sensor.SP_RES]
+                    if res > 0:
+                        reading = round(reading / res) * res
+                    reading = min(r_max, max(r_min, reading))
+                sensor_hold[i, b] = reading
+            while row[T_SENSOR_NEXT] <= t_i + 1e-9:
+                row[T_SENSOR_NEXT] += sens_par[sensor.SP_PERIOD]
+        # path projection and guidance points
+        s_old = row[T_S_ALONG]
+        irow[I_SEG] = path.project(px, py, pz, wps[i], cum[i], n_wp_i, irow[I_SEG], proj)
+        s_new = proj[6]
+        path.point_at(wps[i], cum[i], n_wp_i, s_new + settings[K_LOOKAHEAD], ahead)
+        row[T_S_ALONG] = s_new
+        tx, ty, tz = row[T_TARGET + 0] - px, row[T_TARGET + 1] - py, row[T_TARGET + 2] - pz
+        target_dist = math.sqrt(tx * tx + ty * ty + tz * tz)
+        # observation (body-frame vectors are R^T times world vectors)
+        o = obs[i]
+        for j in range(6):
+            o[j] = state[i, 6 + j]
+        o[6] = state[i, 3]
+        o[7] = state[i, 4]
+        o[8] = math.sin(state[i, 5])
+        o[9] = math.cos(state[i, 5])
+        o[10] = -pz
+        vecs = ((proj[0] - px, proj[1] - py, proj[2] - pz),
+                (ahead[0] - px, ahead[1] - py, ahead[2] - pz),
+                (proj[3], proj[4], proj[5]),
+                (tx, ty, tz))
+        for v in range(4):
+            wx, wy, wz = vecs[v]
+            for j in range(3):
+                o[11 + 3 * v + j] = rot[j] * wx + rot[3 + j] * wy + rot[6 + j] * wz
+        total = cum[i, n_wp_i - 1]
+        o[23] = s_new / total if total > 0 else 1.0
+        for b in range(n_beams):
+            o[base + b] = sensor_hold[i, b] / r_max
+        # metrics
+        beta = math.atan2(proj[4], proj[3])
+        dx, dy = px - proj[0], py - proj[1]
+        m = metrics[i]
+        m[M_TIME] = t_i
+        m[M_PATH_DIST] = proj[7]
+        m[M_ALONG] = s_new
+        m[M_CLEARANCE] = clearance
+        m[M_ACTIVE] = 1.0 if nearest_obstacle < row[T_ACTIVATION] else 0.0
+        m[M_XE] = dx * math.cos(beta) + dy * math.sin(beta)
+        m[M_YE] = -dx * math.sin(beta) + dy * math.cos(beta)
+        m[M_ZE] = pz - proj[2]
+        m[M_TARGET_DIST] = target_dist
+        m[M_SPEED] = math.sqrt(state[i, 6] ** 2 + state[i, 7] ** 2 + state[i, 8] ** 2)
+        flags[i, F_COLLISION] = clearance < 0.0
+        flags[i, F_REACHED] = (target_dist < row[T_TARGET_RADIUS]) and not flags[i, F_COLLISION]
+        # reward terms
+        a0 = min(1.0, max(-1.0, actions[i, 0]))
+        a1 = min(1.0, max(-1.0, actions[i, 1]))
+        a2 = min(1.0, max(-1.0, actions[i, 2]))
+        if with_reward[i]:
+            tr = terms[i]
+            tr[R_PROGRESS] = weights[R_PROGRESS] * (s_new - s_old)
+            tr[R_PATH] = -weights[R_PATH] * proj[7] * dt
+            tr[R_TIME] = -weights[R_TIME] * dt
+            tr[R_EFFORT] = -weights[R_EFFORT] * (a0 * a0 + a1 * a1 + a2 * a2) / 3.0 * dt
+            da = ((a0 - row[T_PREV_ACTION + 0]) ** 2 + (a1 - row[T_PREV_ACTION + 1]) ** 2
+                  + (a2 - row[T_PREV_ACTION + 2]) ** 2)
+            tr[R_SMOOTH] = -weights[R_SMOOTH] * da / 3.0
+            band = settings[K_SAFETY_BAND]
+            tr[R_PROXIMITY] = -weights[R_PROXIMITY] * max(0.0, 1.0 - clearance / band) * dt
+            tr[R_COLLISION] = -weights[R_COLLISION] if flags[i, F_COLLISION] else 0.0
+            tr[R_REACHED] = weights[R_REACHED] if flags[i, F_REACHED] else 0.0
+            # the reward, summed in term order: Python's sum(info["reward_terms"].values())
+            # gives the same float, and the single and vector envs read this one value
+            total = 0.0
+            for j in range(terms.shape[1]):
+                total += tr[j]
+            m[M_REWARD] = total
+            row[T_PREV_ACTION + 0], row[T_PREV_ACTION + 1], row[T_PREV_ACTION + 2] = a0, a1, a2
+        else:
+            for j in range(terms.shape[1]):
+                terms[i, j] = 0.0
+            m[M_REWARD] = 0.0
+        o[24], o[25], o[26] = row[T_PREV_ACTION + 0], row[T_PREV_ACTION + 1], row[T_PREV_ACTION + 2]
+
+
+
+def _world_update_impl(n_chunks, integrate, observe, with_reward, actions, state, table, itable,
+                       streams, obst, wps, cum, sens_par, beam_dirs, sensor_hold, weights,
+                       settings, obs, terms, flags, metrics):
+    """Both phases over ``n_chunks`` contiguous blocks of robots; the perception phase
+    starts only after every robot has moved (peers see each other's new positions)."""
+    n = state.shape[0]
+    for c in numba.prange(n_chunks):
+        lo, hi = c * n // n_chunks, (c + 1) * n // n_chunks
+        _integrate_range(lo, hi, integrate, actions, state, table, streams, settings)
+    for c in numba.prange(n_chunks):
+        lo, hi = c * n // n_chunks, (c + 1) * n // n_chunks
+        _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, streams,
+                       obst, wps, cum, sens_par, beam_dirs, sensor_hold, weights, settings, obs,
+                       terms, flags, metrics)
+
+
+# one source, two compilations: serial for small batches (no thread start-up cost) and
+# multi-threaded over robot blocks for large ones; per-robot results are identical.
+def _renamed(fn, name):
+    """A copy of ``fn`` under another name: numba's on-disk cache is keyed by the
+    function's qualified name, and the two compilations must not share an entry."""
+    copy = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__,
+                              fn.__closure__)
+    copy.__qualname__ = name
+    return copy
+
+
+_world_update_serial = numba.njit(cache=True)(_renamed(_world_update_impl, "_world_serial"))
+_world_update_parallel = numba.njit(cache=True, parallel=True)(
+    _renamed(_world_update_impl, "_world_parallel"))
+#: batches at least this large use the threaded kernel
+PARALLEL_MIN_ROBOTS = 256
+
+
+DEFAULT_REWARD_WEIGHTS = {
+    "progress": 10.0,  # per metre of path covered
+    "path_error": 2.0,  # per metre of distance from the path, per second
+    "time": 0.5,  # per second
+    "effort": 0.1,  # per mean squared command, per second
+    "smoothness": 0.5,  # per mean squared command change, per step
+    "proximity": 5.0,  # per second at zero clearance, fading out at the safety band
+    "collision": 100.0,
+    "reached": 50.0,
+}
+
+
+class World:
+    """Batched state of ``n_robots`` robots and their scenes (see the module docstring)."""
+
+    def __init__(
+        self,
+        n_robots: int,
+        params: SURParams = DEFAULT_PARAMS,
+        sensor_config: sensor.SensorConfig | None = None,
+        dt_s: float = 0.1,
+        substeps: int = 1,
+        lookahead_m: float = 1.0,
+        safety_band_m: float = 0.1,
+        reward_weights: dict[str, float] | None = None,
+    ):
+        if n_robots < 1:
+            raise ValueError(f"n_robots must be >= 1, got {n_robots}")
+        if not (dt_s > 0 and math.isfinite(dt_s)) or int(substeps) < 1:
+            raise ValueError(f"need dt_s > 0 and substeps >= 1, got {dt_s}, {substeps}")
+        self.n = int(n_robots)
+        self.params = params
+        self.sensor = sensor_config or sensor.SensorConfig()
+        weights = dict(DEFAULT_REWARD_WEIGHTS)
+        for key, value in (reward_weights or {}).items():
+            if key not in weights:
+                raise ValueError(f"unknown reward weight {key!r}; known: {sorted(weights)}")
+            weights[key] = float(value)
+        self.reward_weights = weights
+        self.weights = np.array([weights[k] for k in REWARD_TERMS])
+        self.settings = np.array([dt_s, substeps, params.hull_radius_m, lookahead_m,
+                                  safety_band_m], dtype=float)
+        self.dt_s = float(dt_s)
+        n, nb = self.n, self.sensor.n_beams
+        self.sens_par = self.sensor.packed()
+        self.beam_dirs = self.sensor.unit_directions()
+        self.state = np.zeros((n, dynamics.STATE_SIZE))
+        self.table = np.zeros((n, TABLE_SIZE))
+        self.itable = np.zeros((n, ITABLE_SIZE), dtype=np.int64)
+        self.flags = np.zeros((n, 2), dtype=np.bool_)
+        # named views into the tables
+        self.coef = self.table[:, T_COEF:T_DIST_PAR]
+        self.dist_par = self.table[:, T_DIST_PAR:T_DIST_STATE]
+        self.dist_state = self.table[:, T_DIST_STATE:T_TARGET]
+        self.target = self.table[:, T_TARGET:T_TARGET + 3]
+        self.target_radius = self.table[:, T_TARGET_RADIUS]
+        self.activation_radius = self.table[:, T_ACTIVATION]
+        self.time_limit = self.table[:, T_TIME_LIMIT]
+        self.sensor_next = self.table[:, T_SENSOR_NEXT]
+        self.t = self.table[:, T_TIME]
+        self.prev_action = self.table[:, T_PREV_ACTION:T_PREV_ACTION + 3]
+        self.s_along = self.table[:, T_S_ALONG]
+        self.bounds = self.table[:, T_BOUNDS:TABLE_SIZE]
+        self.n_obs = self.itable[:, I_N_OBS]
+        self.n_wp = self.itable[:, I_N_WP]
+        self.seg = self.itable[:, I_SEG]
+        self.groups = self.itable[:, I_GROUP_START:I_GROUP_END + 1]
+        self.collision = self.flags[:, F_COLLISION]
+        self.reached = self.flags[:, F_REACHED]
+        self.coef[:] = dynamics.coefficients(params)
+        self.dist_par[:, currents.D_CURRENT_TAU] = 1.0
+        self.dist_par[:, currents.D_FORCE_TAU] = 1.0
+        self.streams = np.zeros(n, dtype=np.uint64)
+        self.obst = np.zeros((n, 1, obstacles.OBSTACLE_FIELDS))
+        self.bounds[:] = np.array([-np.inf, -np.inf, -np.inf, np.inf, np.inf, 0.0])
+        self.wps = np.zeros((n, 2, 3))
+        self.wps[:, 1, 0] = 1.0
+        self.cum = np.zeros((n, 2))
+        self.cum[:, 1] = 1.0
+        self.n_wp[:] = 2
+        self.target_radius[:] = 0.15
+        self.activation_radius[:] = 0.8
+        self.time_limit[:] = np.inf
+        self.sensor_hold = np.full((n, nb), self.sensor.max_range_m)
+        self.groups[:, 0] = np.arange(n)
+        self.groups[:, 1] = np.arange(n) + 1
+        self.obs = np.zeros((n, OBS_BASE_SIZE + nb), dtype=np.float32)
+        self.terms = np.zeros((n, len(REWARD_TERMS)))
+        self.metrics = np.zeros((n, len(METRICS)))
+        self.scenarios: list = [None] * n
+        self.robot_index = np.zeros(n, dtype=np.int64)
+        self._no_actions = np.zeros((n, 3))
+        self._all = np.ones(n, dtype=np.bool_)
+        self._none = np.zeros(n, dtype=np.bool_)
+        self._nominal_coef = dynamics.coefficients(params)
+        self._scene_cache: dict[int, tuple] = {}
+
+    # ----- capacity of the per-robot tables -------------------------------------------
+    def _grow(self, name: str, axis_size: int, fill: float = 0.0):
+        arr = getattr(self, name)
+        if arr.shape[1] >= axis_size:
+            return
+        shape = list(arr.shape)
+        shape[1] = axis_size
+        grown = np.full(shape, fill, dtype=arr.dtype)
+        grown[:, : arr.shape[1]] = arr
+        setattr(self, name, grown)
+
+    # ----- loading a scene --------------------------------------------------------------
+    def _packed(self, scenario) -> dict:
+        """Per-scene arrays, packed once per scenario object (resets of a fixed scenario
+        then cost only the random draws and a few row copies)."""
+        key = id(scenario)
+        hit = self._scene_cache.get(key)
+        if hit is not None and hit[0] is scenario:
+            return hit[1]
+        rows = [obstacles.pack_obstacle(o) for o in scenario.obstacles]
+        dist_par = currents.disturbance_parameters(scenario.disturbance)
+        robots = []
+        for j, robot in enumerate(scenario.robots):
+            wps = np.asarray(robot.path_m, dtype=float)
+            robots.append((wps, path.cumulative_length(wps),
+                           np.asarray(scenario.robot_start(j), dtype=float),
+                           float(scenario.robot_heading(j))))
+        unc = scenario.disturbance.uncertainty
+        packed = {
+            "obst": np.stack(rows) if rows else np.zeros((0, obstacles.OBSTACLE_FIELDS)),
+            "bounds": obstacles.pack_bounds(scenario.bounds),
+            "dist_par": dist_par,
+            "dist_state": currents.initial_disturbance_state(dist_par),
+            "robots": robots,
+            "uncertain": (unc.drag_scale, unc.added_mass_scale, unc.g_q_max, unc.g_r_max),
+        }
+        if len(self._scene_cache) >= 64:
+            self._scene_cache.pop(next(iter(self._scene_cache)))
+        self._scene_cache[key] = (scenario, packed)
+        return packed
+
+    def load(self, indices: Sequence[int], scenario, rng: np.random.Generator,
+             observe: bool = True):
+        """Place ``scenario.robots[j]`` as robot ``indices[j]`` (contiguous indices form
+        one group), draw its uncertainties and noise stream from ``rng``, reset its time
+        and state, and (unless ``observe=False``, for batching several loads before one
+        :meth:`observe_new`) compute its first observation."""
+        indices = [int(i) for i in indices]
+        if len(indices) != len(scenario.robots):
+            raise ValueError(f"scenario {scenario.name!r} has {len(scenario.robots)} robots, "
+                             f"{len(indices)} slots given")
+        if indices != list(range(indices[0], indices[0] + len(indices))):
+            raise ValueError("robots of one scene must occupy contiguous indices")
+        packed = self._packed(scenario)
+        n_rows = len(packed["obst"])
+        self._grow("obst", max(1, n_rows))
+        max_wp = max(len(r[0]) for r in packed["robots"])
+        self._grow("wps", max_wp)
+        self._grow("cum", max_wp)
+        drag_scale, added_scale, g_q_max, g_r_max = packed["uncertain"]
+        first, last = indices[0], indices[-1] + 1
+        for j, i in enumerate(indices):
+            wps, cum, start, heading = packed["robots"][j]
+            u = rng.uniform(-1.0, 1.0, size=4)  # drag, added mass, g_q, g_r
+            if drag_scale or added_scale or g_q_max or g_r_max:
+                self.coef[i] = dynamics.coefficients(self.params, 1.0 + drag_scale * u[0],
+                                                     1.0 + added_scale * u[1],
+                                                     g_q_max * u[2], g_r_max * u[3])
+            else:
+                self.coef[i] = self._nominal_coef
+            self.streams[i] = seed_stream(rng)
+            self.dist_par[i] = packed["dist_par"]
+            self.dist_state[i] = packed["dist_state"]
+            self.obst[i, :n_rows] = packed["obst"]
+            self.obst[i, n_rows:] = 0.0
+            self.n_obs[i] = n_rows
+            self.bounds[i] = packed["bounds"]
+            self.wps[i, : len(wps)] = wps
+            self.wps[i, len(wps):] = 0.0
+            self.cum[i, : len(wps)] = cum
+            self.cum[i, len(wps):] = 0.0
+            self.n_wp[i] = len(wps)
+            self.seg[i] = 0
+            self.target[i] = wps[-1]
+            self.target_radius[i] = scenario.target_radius_m
+            self.activation_radius[i] = scenario.activation_radius_m
+            self.time_limit[i] = scenario.time_limit_s
+            self.state[i] = 0.0
+            self.state[i, 0:3] = start
+            self.state[i, 5] = heading
+            self.sensor_next[i] = 0.0
+            self.groups[i] = (first, last)
+            self.t[i] = 0.0
+            self.prev_action[i] = 0.0
+            self.s_along[i] = 0.0
+            self.scenarios[i] = scenario
+            self.robot_index[i] = j
+        if observe:
+            mask = np.zeros(self.n, dtype=np.bool_)
+            mask[first:last] = True
+            self.observe_new(mask)
+
+    def load_singles(self, indices: Sequence[int], scenario, rngs: Sequence[np.random.Generator]):
+        """Vectorised :meth:`load` of a one-robot scenario into several independent slots
+        (each its own group), robot ``indices[k]`` drawing from ``rngs[k]``; the numbers
+        are those of loading them one by one. Observe them afterwards (:meth:`observe_new`
+        or the ``fresh`` argument of :meth:`step`)."""
+        if len(scenario.robots) != 1:
+            raise ValueError("load_singles needs a one-robot scenario")
+        idx = np.asarray(indices, dtype=np.int64)
+        if len(idx) == 0:
+            return
+        packed = self._packed(scenario)
+        n_rows = len(packed["obst"])
+        self._grow("obst", max(1, n_rows))
+        wps, cum, start, heading = packed["robots"][0]
+        self._grow("wps", len(wps))
+        self._grow("cum", len(wps))
+        template = packed.get("template")
+        if template is None:  # the rows every fresh robot of this scene starts from
+            table = np.zeros(TABLE_SIZE)
+            table[T_COEF:T_DIST_PAR] = self._nominal_coef
+            table[T_DIST_PAR:T_DIST_STATE] = packed["dist_par"]
+            table[T_DIST_STATE:T_TARGET] = packed["dist_state"]
+            table[T_TARGET:T_TARGET + 3] = wps[-1]
+            table[T_TARGET_RADIUS] = scenario.target_radius_m
+            table[T_ACTIVATION] = scenario.activation_radius_m
+            table[T_TIME_LIMIT] = scenario.time_limit_s
+            table[T_BOUNDS:TABLE_SIZE] = packed["bounds"]
+            state = np.zeros(dynamics.STATE_SIZE)
+            state[0:3] = start
+            state[5] = heading
+            itab = np.array([n_rows, len(wps), 0, 0, 0], dtype=np.int64)
+            template = packed["template"] = (table, state, itab)
+        table, state, itab = template
+        self.table[idx] = table
+        self.state[idx] = state
+        self.itable[idx] = itab
+        self.groups[idx, 0] = idx
+        self.groups[idx, 1] = idx + 1
+        self.obst[idx] = 0.0
+        self.obst[idx, :n_rows] = packed["obst"]
+        self.wps[idx] = 0.0
+        self.wps[idx, : len(wps)] = wps
+        self.cum[idx] = 0.0
+        self.cum[idx, : len(wps)] = cum
+        drag_scale, added_scale, g_q_max, g_r_max = packed["uncertain"]
+        uncertain = bool(drag_scale or added_scale or g_q_max or g_r_max)
+        for k, i in enumerate(idx.tolist()):
+            u = rngs[k].uniform(-1.0, 1.0, size=4)  # drawn always, as in load()
+            self.streams[i] = seed_stream(rngs[k])
+            if uncertain:
+                self.coef[i] = dynamics.coefficients(self.params, 1.0 + drag_scale * u[0],
+                                                     1.0 + added_scale * u[1],
+                                                     g_q_max * u[2], g_r_max * u[3])
+            self.scenarios[i] = scenario
+        self.robot_index[idx] = 0
+
+    def observe_new(self, mask: np.ndarray):
+        """First observation of freshly loaded robots (no dynamics, no reward; the first
+        projection on the path becomes the progress origin)."""
+        self._update(self._none, mask, self._none, self._no_actions)
+
+    # ----- stepping ---------------------------------------------------------------------
+    def step(self, actions: np.ndarray, live: np.ndarray | None = None,
+             fresh: np.ndarray | None = None):
+        """Advance the robots in ``live`` (default all) by one control step, and in the
+        same kernel call give the just-loaded robots in ``fresh`` their first
+        observation."""
+        live = self._all if live is None else live
+        observe = live if fresh is None else (live | fresh)
+        self._update(live, observe, live, actions)
+
+    def _update(self, integrate, observe, with_reward, actions):
+        if self.n >= PARALLEL_MIN_ROBOTS and numba.get_num_threads() > 1:
+            kernel, chunks = _world_update_parallel, numba.get_num_threads()
+        else:
+            kernel, chunks = _world_update_serial, 1
+        kernel(chunks, integrate, observe, with_reward, actions, self.state, self.table,
+               self.itable, self.streams, self.obst, self.wps, self.cum, self.sens_par,
+               self.beam_dirs, self.sensor_hold, self.weights, self.settings, self.obs,
+               self.terms, self.flags, self.metrics)
+
+    # ----- views ------------------------------------------------------------------------
+    def position(self, i: int) -> np.ndarray:
+        return self.state[i, 0:3].copy()
+
+    def current_world(self, i: int) -> np.ndarray:
+        st = self.dist_state[i]
+        return np.array([st[currents.S_SPEED] * math.cos(st[currents.S_DIRECTION]),
+                         st[currents.S_SPEED] * math.sin(st[currents.S_DIRECTION]), 0.0])
+
+    def obstacle_positions(self, i: int) -> np.ndarray:
+        return obstacles.obstacle_positions(self.obst[i, : self.n_obs[i]], self.t[i])
