@@ -67,21 +67,26 @@ def benchmark_vector(env, seconds: float, seed: int = 0) -> float:
 
 
 def measure(scenario: str, seconds: float, sizes: list[int], sync_size: int,
-            multi: bool = False) -> dict:
-    rows = {}
+            repeat: int = 1) -> dict:
+    """Every row ``repeat`` times, interleaved (machine drift hits all rows alike); the
+    median is reported."""
     cart = gym.make("CartPole-v1")
-    rows["CartPole-v1 (single)"] = benchmark_single(cart, seconds)
     single = gym.make(ENV_ID, scenario=scenario)
-    rows["SUR single"] = benchmark_single(single, seconds)
-    for n in sizes:
-        venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
-                            scenario=scenario)
-        rows[f"SUR vector x{n}"] = benchmark_vector(venv, seconds)
-        venv.close()
+    vectors = {n: gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                               scenario=scenario) for n in sizes}
     sync = gym.make_vec(ENV_ID, num_envs=sync_size, vectorization_mode="sync",
                         scenario=scenario)
-    rows[f"SUR SyncVectorEnv x{sync_size}"] = benchmark_vector(sync, seconds)
-    sync.close()
+    samples: dict[str, list[float]] = {}
+    for _ in range(repeat):
+        samples.setdefault("CartPole-v1 (single)", []).append(benchmark_single(cart, seconds))
+        samples.setdefault("SUR single", []).append(benchmark_single(single, seconds))
+        for n, venv in vectors.items():
+            samples.setdefault(f"SUR vector x{n}", []).append(benchmark_vector(venv, seconds))
+        samples.setdefault(f"SUR SyncVectorEnv x{sync_size}", []).append(
+            benchmark_vector(sync, seconds))
+    for venv in [*vectors.values(), sync]:
+        venv.close()
+    rows = {name: float(np.median(values)) for name, values in samples.items()}
     ratios = {
         "single / CartPole-v1": rows["SUR single"] / rows["CartPole-v1 (single)"],
     }
@@ -94,15 +99,16 @@ def measure(scenario: str, seconds: float, sizes: list[int], sync_size: int,
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="sur-bench", description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="table3")
-    parser.add_argument("--seconds", type=float, default=3.0, help="per measurement")
+    parser.add_argument("--seconds", type=float, default=2.0, help="per measurement")
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 64, 1024])
     parser.add_argument("--sync-size", type=int, default=64)
+    parser.add_argument("--repeat", type=int, default=3, help="median of this many runs")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args(argv)
     started = time.time()
-    result = measure(args.scenario, args.seconds, args.sizes, args.sync_size)
+    result = measure(args.scenario, args.seconds, args.sizes, args.sync_size, args.repeat)
     result["meta"] = {
-        "scenario": args.scenario, "seconds_per_row": args.seconds,
+        "scenario": args.scenario, "seconds_per_row": args.seconds, "repeat": args.repeat,
         "python": sys.version.split()[0], "gymnasium": gym.__version__,
         "sur_gym": sur_gym.__version__, "cpu_count": os.cpu_count(),
         "machine": platform.machine(), "processor": platform.processor() or "unknown",
@@ -111,7 +117,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"sur-bench on scenario {args.scenario!r} ({os.cpu_count()} CPUs)")
+    print(f"sur-bench on scenario {args.scenario!r} ({os.cpu_count()} CPUs, median of "
+          f"{args.repeat} x {args.seconds:g} s per row)")
     print(f"{'environment':34s} {'(robot-)steps/s':>16s}")
     for name, value in result["steps_per_s"].items():
         print(f"{name:34s} {value:16,.0f}")

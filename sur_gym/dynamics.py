@@ -1,10 +1,13 @@
 """6-DOF rigid-body dynamics of the SUR, eqs. (1)-(3) of the paper, and the plane models.
 
-The state of one robot is a flat vector ``[eta(6), nu(6), actuator(3)]`` with
-eta = [x, y, z, phi, theta, psi] (world frame, z up) and nu = [u, v, w, p, q, r]
+The state of one robot is a flat vector ``[eta(6), nu(6), actuator(3), quaternion(4)]``
+with eta = [x, y, z, phi, theta, psi] (world frame, z up) and nu = [u, v, w, p, q, r]
 (body frame, velocity over ground). ``actuator`` holds the three thrust levels
 (left propeller, right propeller, water-jet pitch pair) in [-1, 1], each following its
-command with a first-order lag.
+command with a first-order lag. The attitude is integrated as a unit quaternion
+(scalar first): the same rotation as eq. (2), without its singularity at theta = 90 deg
+and without trigonometry in the hot loop; the Euler angles in eta are recomputed from it
+after every step (and are what observations and infos report).
 
 Hydrodynamics act on the velocity relative to the water, nu_r = nu - [R^T V_c, 0]. For a
 sphere (isotropic rigid-body and added mass about the centre of gravity) the Kirchhoff
@@ -29,7 +32,8 @@ from sur_gym.parameters import SURParams
 
 RIGID_SIZE = 12  # eta and nu
 ACTUATOR_SIZE = 3
-STATE_SIZE = RIGID_SIZE + ACTUATOR_SIZE
+QUAT = RIGID_SIZE + ACTUATOR_SIZE  # first index of the attitude quaternion (w, x, y, z)
+STATE_SIZE = QUAT + 4
 
 # Per-robot physical coefficients, packed in one float array [n_robots, COEF_SIZE] so that
 # parameter uncertainty (scaled drag, added mass) is per robot.
@@ -102,6 +106,39 @@ def rotation_matrix(phi, theta, psi):
 
 
 @numba.njit(cache=True, inline="always")
+def quaternion_rotation(qw, qx, qy, qz):
+    """Body-to-world rotation of a unit quaternion, row-major 9-tuple."""
+    return (1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy - qw * qz), 2.0 * (qx * qz + qw * qy),
+            2.0 * (qx * qy + qw * qz), 1.0 - 2.0 * (qx * qx + qz * qz), 2.0 * (qy * qz - qw * qx),
+            2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy))
+
+
+@numba.njit(cache=True)
+def set_attitude(state, phi, theta, psi):
+    """Set the Euler angles (Z-Y-X, eq. 2) and the matching quaternion of one state."""
+    cr, sr = math.cos(0.5 * phi), math.sin(0.5 * phi)
+    cp, sp = math.cos(0.5 * theta), math.sin(0.5 * theta)
+    cy, sy = math.cos(0.5 * psi), math.sin(0.5 * psi)
+    state[3], state[4], state[5] = phi, theta, psi
+    state[QUAT] = cr * cp * cy + sr * sp * sy
+    state[QUAT + 1] = sr * cp * cy - cr * sp * sy
+    state[QUAT + 2] = cr * sp * cy + sr * cp * sy
+    state[QUAT + 3] = cr * cp * sy - sr * sp * cy
+
+
+@numba.njit(cache=True, inline="always")
+def _normalise_and_sync_euler(state):
+    qw, qx, qy, qz = state[QUAT], state[QUAT + 1], state[QUAT + 2], state[QUAT + 3]
+    norm = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    qw, qx, qy, qz = qw / norm, qx / norm, qy / norm, qz / norm
+    state[QUAT], state[QUAT + 1], state[QUAT + 2], state[QUAT + 3] = qw, qx, qy, qz
+    r00, _, _, r10, _, _, r20, r21, r22 = quaternion_rotation(qw, qx, qy, qz)
+    state[3] = math.atan2(r21, r22)
+    state[4] = math.asin(min(1.0, max(-1.0, -r20)))
+    state[5] = math.atan2(r10, r00)
+
+
+@numba.njit(cache=True, inline="always")
 def allocate(command, out):
     """Thrust allocation with saturation: [surge, yaw, pitch] in [-1, 1] to the three
     actuator levels (left propeller, right propeller, water-jet pair), each clipped."""
@@ -115,21 +152,22 @@ def allocate(command, out):
 def derivative(state, levels, coef, current_world, force_world, out):
     """Time derivative of the 12 rigid-body states of one robot (eqs. 1-3) under the
     actuator ``levels`` now; the actuator lag itself is integrated exactly elsewhere."""
-    phi, theta, psi = state[3], state[4], state[5]
     u, v, w = state[6], state[7], state[8]
     p, q, r = state[9], state[10], state[11]
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = _rotation_from_trig(
-        cf, sf, ct, st, math.cos(psi), math.sin(psi))
-    # kinematics, eq. (1)-(2): position rate = R nu_1
+    qw, qx, qy, qz = state[QUAT], state[QUAT + 1], state[QUAT + 2], state[QUAT + 3]
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = quaternion_rotation(qw, qx, qy, qz)
+    # kinematics, eq. (1)-(2): position rate = R nu_1; attitude rate as the quaternion
+    # equivalent of eq. (2)'s lower block, q_dot = q (x) (0, omega) / 2
     out[0] = r00 * u + r01 * v + r02 * w
     out[1] = r10 * u + r11 * v + r12 * w
     out[2] = r20 * u + r21 * v + r22 * w
-    tt = st / ct
-    out[3] = p + sf * tt * q + cf * tt * r
-    out[4] = cf * q - sf * r
-    out[5] = (sf * q + cf * r) / ct
+    # Euler angles are derived and the actuator lag has a closed form: not integrated
+    out[3] = out[4] = out[5] = 0.0
+    out[RIGID_SIZE] = out[RIGID_SIZE + 1] = out[RIGID_SIZE + 2] = 0.0
+    out[QUAT] = 0.5 * (-qx * p - qy * q - qz * r)
+    out[QUAT + 1] = 0.5 * (qw * p + qy * r - qz * q)
+    out[QUAT + 2] = 0.5 * (qw * q - qx * r + qz * p)
+    out[QUAT + 3] = 0.5 * (qw * r + qx * q - qy * p)
 
     # velocity relative to the water (current rotated into the body frame)
     ur = u - (r00 * current_world[0] + r10 * current_world[1]
@@ -180,13 +218,24 @@ def _levels_at(state, levels_cmd, decay, out):
         out[j] = levels_cmd[j] + (state[RIGID_SIZE + j] - levels_cmd[j]) * decay
 
 
+@numba.njit(cache=True, inline="always")
+def _stage(state, k, h, tmp):
+    """RK4 stage point (only the integrated entries: all that ``derivative`` reads)."""
+    for j in range(3):
+        tmp[j] = state[j] + h * k[j]
+    for j in range(6, RIGID_SIZE):
+        tmp[j] = state[j] + h * k[j]
+    for j in range(QUAT, STATE_SIZE):
+        tmp[j] = state[j] + h * k[j]
+
+
 @numba.njit(cache=True)
 def rk4_advance(state, levels_cmd, coef, current_world, force_world, dt_s, substeps, work):
     """Advance one robot by ``substeps`` classical RK4 steps of ``dt_s / substeps``.
 
     The first-order actuator lag has a closed form, l(t) = c + (l0 - c) exp(-t / tau),
-    used at each RK4 stage time; RK4 integrates only the 12 rigid-body states, whose
-    time constants (> 0.3 s) are long against the 0.1 s control step.
+    used at each RK4 stage time; RK4 integrates position, velocities and the attitude
+    quaternion, whose time constants (> 0.3 s) are long against the 0.1 s control step.
     ``work`` is scratch space of shape (6, STATE_SIZE): the hot loop never allocates."""
     h = dt_s / substeps
     k1, k2, k3, k4, tmp, lv = work[0], work[1], work[2], work[3], work[4], work[5]
@@ -197,24 +246,18 @@ def rk4_advance(state, levels_cmd, coef, current_world, force_world, dt_s, subst
         _levels_at(state, levels_cmd, 1.0, lv)
         derivative(state, lv, coef, current_world, force_world, k1)
         _levels_at(state, levels_cmd, decay_half, lv)
-        for j in range(RIGID_SIZE):
-            tmp[j] = state[j] + 0.5 * h * k1[j]
+        _stage(state, k1, 0.5 * h, tmp)
         derivative(tmp, lv, coef, current_world, force_world, k2)
-        for j in range(RIGID_SIZE):
-            tmp[j] = state[j] + 0.5 * h * k2[j]
+        _stage(state, k2, 0.5 * h, tmp)
         derivative(tmp, lv, coef, current_world, force_world, k3)
         _levels_at(state, levels_cmd, decay_full, lv)
-        for j in range(RIGID_SIZE):
-            tmp[j] = state[j] + h * k3[j]
+        _stage(state, k3, h, tmp)
         derivative(tmp, lv, coef, current_world, force_world, k4)
-        for j in range(RIGID_SIZE):
+        for j in range(STATE_SIZE):  # derived Euler and actuator entries have k = 0
             state[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         for j in range(ACTUATOR_SIZE):
             state[RIGID_SIZE + j] = lv[j]
-    # keep the heading in [-pi, pi)
-    psi = state[5]
-    if psi > math.pi or psi <= -math.pi:
-        state[5] = psi - 2.0 * math.pi * math.floor((psi + math.pi) / (2.0 * math.pi))
+        _normalise_and_sync_euler(state)
 
 
 def horizontal_plane_rates(params: SURParams, u, v, r, surge_force_n, yaw_moment_n_m, g_r=0.0):

@@ -147,7 +147,9 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
         n_obs_i = irow[I_N_OBS]
         n_wp_i = irow[I_N_WP]
         px, py, pz = state[i, 0], state[i, 1], state[i, 2]
-        rot = dynamics.rotation_entries(state[i, 3], state[i, 4], state[i, 5])
+        q0 = dynamics.QUAT
+        rot = dynamics.quaternion_rotation(state[i, q0], state[i, q0 + 1], state[i, q0 + 2],
+                                           state[i, q0 + 3])
         # obstacles now, clearance, activation
         clearance = obstacles.bounds_distance(px, py, pz, bounds_i) - hull
         nearest_obstacle = np.inf
@@ -488,7 +490,7 @@ class World:
             self.time_limit[i] = scenario.time_limit_s
             self.state[i] = 0.0
             self.state[i, 0:3] = start
-            self.state[i, 5] = heading
+            dynamics.set_attitude(self.state[i], 0.0, 0.0, heading)
             self.sensor_next[i] = 0.0
             self.groups[i] = (first, last)
             self.t[i] = 0.0
@@ -530,7 +532,7 @@ class World:
             table[T_BOUNDS:TABLE_SIZE] = packed["bounds"]
             state = np.zeros(dynamics.STATE_SIZE)
             state[0:3] = start
-            state[5] = heading
+            dynamics.set_attitude(state, 0.0, 0.0, heading)
             itab = np.array([n_rows, len(wps), 0, 0, 0], dtype=np.int64)
             template = packed["template"] = (table, state, itab)
         table, state, itab = template

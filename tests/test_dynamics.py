@@ -33,6 +33,7 @@ def rest_state(**kw):
     names = ["x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
     for k, v in kw.items():
         s[names.index(k)] = v
+    dynamics.set_attitude(s, s[3], s[4], s[5])
     return s
 
 
@@ -176,6 +177,32 @@ def test_full_model_reduces_to_the_vertical_plane_model():
     assert out[8] == pytest.approx(w_dot + b * (-0.03 * 0.03 + speed * 0.03) / m, rel=1e-9)
     # eq. (9) sign: positive pitch and forward speed make z decrease (dive)
     assert out[2] < 0
+
+
+def test_quaternion_attitude_matches_the_euler_rotation_of_eq2():
+    state = np.zeros(dynamics.STATE_SIZE)
+    for angles in [(0.1, -0.4, 2.0), (-1.0, 0.7, -3.0), (0.3, 0.2, 0.1)]:
+        dynamics.set_attitude(state, *angles)
+        q = state[dynamics.QUAT:dynamics.QUAT + 4]
+        rot = np.array(dynamics.quaternion_rotation(*q)).reshape(3, 3)
+        np.testing.assert_allclose(rot, dynamics.rotation_matrix(*angles), atol=1e-12)
+
+
+def test_attitude_integration_follows_euler_rates_of_eq2():
+    """Constant body rates: the integrated Euler angles obey eq. (2)'s lower block."""
+    state = rest_state(z=-5.0, phi=0.2, theta=-0.3, psi=1.0, p=0.05, q=-0.04, r=0.1)
+    coef = COEF.copy()
+    coef[dynamics.C_INERTIA] = 1e12  # freeze the body rates
+    coef[dynamics.C_RESTORING] = 0.0
+    phi, theta, psi = 0.2, -0.3, 1.0
+    p, q, r = 0.05, -0.04, 0.1
+    h = 0.001
+    for _ in range(2000):  # reference: the Euler-rate ODE with tiny explicit steps
+        sf, cf, tt, ct = math.sin(phi), math.cos(phi), math.tan(theta), math.cos(theta)
+        phi, theta, psi = (phi + h * (p + sf * tt * q + cf * tt * r),
+                           theta + h * (cf * q - sf * r), psi + h * (sf * q + cf * r) / ct)
+    final = simulate(state, [0, 0, 0], 2.0, coef=coef)
+    np.testing.assert_allclose(final[3:6], [phi, theta, psi], atol=2e-4)
 
 
 def test_rotation_matrix_is_orthonormal_and_matches_eq2():

@@ -259,6 +259,7 @@ class SURObstaclesVectorEnv(_SURTask, gym.vector.VectorEnv):
                                                  for _ in range(self.num_envs)]
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
         self._live = np.ones(self.num_envs, dtype=np.bool_)
+        self._info_mask = np.ones(self.num_envs, dtype=bool)
         self._started = False
 
     def _reset_many(self, indices, observe: bool = True) -> None:
@@ -314,12 +315,12 @@ class SURObstaclesVectorEnv(_SURTask, gym.vector.VectorEnv):
         # the live robots and observes the fresh ones
         self._reset_many(np.flatnonzero(resetting), observe=False)
         w.step(acts, self._live, resetting if resetting.any() else None)
-        rewards = w.metrics[:, world_mod.M_REWARD].copy()
+        rewards = w.metrics[:, world_mod.M_REWARD].copy()  # 0 for the fresh episodes
         terminated = w.collision | w.reached
         truncated = ~terminated & (w.t >= w.time_limit - 1e-9)
-        rewards[resetting] = 0.0
-        terminated[resetting] = False
-        truncated[resetting] = False
+        if resetting.any():
+            terminated[resetting] = False
+            truncated[resetting] = False
         done = terminated | truncated
         obs = w.obs.copy()
         infos = self._batched_info()
@@ -339,22 +340,26 @@ class SURObstaclesVectorEnv(_SURTask, gym.vector.VectorEnv):
         return obs, rewards, terminated, truncated, infos
 
     def _batched_info(self) -> dict[str, Any]:
+        """Per-key arrays over sub-envs (with Gymnasium's ``_key`` masks); three copies of
+        the world's tables, the entries are views into them."""
         w = self.world
-        m = w.metrics
-        n = self.num_envs
-        mask = np.ones(n, dtype=bool)
+        state = w.state.copy()
+        m = w.metrics.copy()
+        terms = w.terms.copy()
+        flags = w.flags.copy()
+        mask = self._info_mask
         info = {
-            "position": w.state[:, 0:3].copy(),
-            "velocity": w.state[:, 6:12].copy(),
-            "attitude": w.state[:, 3:6].copy(),
-            "reward_terms": {k: w.terms[:, j].copy() for j, k in enumerate(self.reward_names)},
+            "position": state[:, 0:3],
+            "velocity": state[:, 6:12],
+            "attitude": state[:, 3:6],
+            "reward_terms": {k: terms[:, j] for j, k in enumerate(self.reward_names)},
             "cost": (m[:, world_mod.M_CLEARANCE] < self.cost_margin_m).astype(np.float64),
-            "collision": w.collision.copy(),
-            "reached": w.reached.copy(),
-            "time_s": m[:, world_mod.M_TIME].copy(),
-            "path_distance_m": m[:, world_mod.M_PATH_DIST].copy(),
-            "along_track_m": m[:, world_mod.M_ALONG].copy(),
-            "min_clearance_m": m[:, world_mod.M_CLEARANCE].copy(),
+            "collision": flags[:, world_mod.F_COLLISION],
+            "reached": flags[:, world_mod.F_REACHED],
+            "time_s": m[:, world_mod.M_TIME],
+            "path_distance_m": m[:, world_mod.M_PATH_DIST],
+            "along_track_m": m[:, world_mod.M_ALONG],
+            "min_clearance_m": m[:, world_mod.M_CLEARANCE],
             "obstacle_active": m[:, world_mod.M_ACTIVE] > 0.5,
         }
         for key in list(info):
