@@ -1,0 +1,120 @@
+"""Training pipeline: CLI smoke runs, resume, determinism, agent files."""
+
+import json
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from train.agents import AgentLoadError, load_agent_dir, load_agent_file
+from train.cli import main as train_main
+from train.config import ConfigError, load_config
+
+SMALL = """
+common: &common
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  distribution: {levels: {easy: 1.0}, pool_size: 3}
+SUR-Obstacles-v0:
+  <<: *common
+  n_envs: 4
+  n_timesteps: 256
+  hyperparams: HYPER
+"""
+PPO_HYPER = "{n_steps: 32, batch_size: 64, n_epochs: 2, policy_kwargs: {net_arch: [16, 16]}}"
+SAC_HYPER = ("{learning_starts: 64, batch_size: 32, buffer_size: 2000, train_freq: 4, "
+             "gradient_steps: 1, policy_kwargs: {net_arch: [16, 16]}}")
+
+
+def small_config(tmp_path: Path, algo: str) -> Path:
+    path = tmp_path / f"{algo}.yml"
+    path.write_text(SMALL.replace("HYPER", PPO_HYPER if algo == "ppo" else SAC_HYPER))
+    return path
+
+
+def run_cli(tmp_path, algo, *extra):
+    args = ["--algo", algo, "--hyperparams", str(small_config(tmp_path, algo)), "--out",
+            str(tmp_path / "runs"), "--eval-freq", "128", "--checkpoint-freq", "128",
+            "--no-progress", *extra]
+    assert train_main(args) == 0
+    return tmp_path / "runs" / algo / "seed0"
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_smoke_training_through_the_cli_writes_everything(tmp_path, algo):
+    run = run_cli(tmp_path, algo, "--timesteps", "256")
+    summary = json.loads((run / "run.json").read_text())
+    assert summary["timesteps"] >= 256 and summary["algo"] == algo
+    assert (run / "final_model.zip").is_file() and (run / "vecnormalize.pkl").is_file()
+    assert list((run / "checkpoints").glob("model_*_steps.zip"))
+    assert list((run / "tb").iterdir())  # TensorBoard events
+    assert (run / "eval" / "evaluations.npz").is_file()  # held-out evaluation ran
+    policy = load_agent_dir(run / "export")
+    actions = policy.act(np.zeros((3, policy.obs_dim)))
+    assert actions.shape == (3, 3) and np.all(np.abs(actions) <= 1)
+
+
+def test_resume_continues_the_step_count(tmp_path):
+    run = run_cli(tmp_path, "ppo", "--timesteps", "256")
+    first = json.loads((run / "run.json").read_text())["timesteps"]
+    run_cli(tmp_path, "ppo", "--timesteps", "512", "--resume")
+    summary = json.loads((run / "run.json").read_text())
+    assert summary["resumed_from_steps"] > 0
+    assert summary["resumed_from_steps"] <= first
+    assert summary["timesteps"] >= 512
+    steps = sorted(int(p.stem.split("_")[1]) for p in (run / "checkpoints").glob("model_*.zip"))
+    assert steps[-1] >= 512 and steps[0] == 128  # the first run's checkpoints are kept
+
+
+def test_same_seed_trains_the_same_model(tmp_path):
+    import torch
+
+    runs = []
+    for k in range(2):
+        d = tmp_path / f"r{k}"
+        d.mkdir()
+        runs.append(run_cli(d, "ppo", "--timesteps", "256"))
+    a = torch.load(runs[0] / "export" / "policy.pt", weights_only=True)
+    b = torch.load(runs[1] / "export" / "policy.pt", weights_only=True)
+    assert a.keys() == b.keys()
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+
+
+def test_sb3_zip_needs_the_trust_flag_and_corrupt_files_are_named(tmp_path):
+    run = run_cli(tmp_path, "ppo", "--timesteps", "128")
+    with pytest.raises(AgentLoadError, match="trust"):
+        load_agent_file(run / "final_model.zip")
+    assert load_agent_file(run / "final_model.zip", trust=True).act(np.zeros((1, 28))).shape \
+        == (1, 3)
+    bad = tmp_path / "bad.zip"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(AgentLoadError, match="bad.zip"):
+        load_agent_file(bad, trust=True)
+    broken = tmp_path / "broken.zip"
+    with zipfile.ZipFile(broken, "w") as z:
+        z.writestr("other", "x")
+    with pytest.raises(AgentLoadError, match="broken.zip"):
+        load_agent_file(broken, trust=True)
+    # an exported folder whose weights were modified fails its checksum
+    export = tmp_path / "export"
+    shutil.copytree(run / "export", export)
+    (export / "policy.pt").write_bytes(b"garbage")
+    with pytest.raises(AgentLoadError, match="checksum"):
+        load_agent_dir(export)
+
+
+def test_hyperparameter_file_errors_name_the_problem(tmp_path):
+    bad = tmp_path / "bad.yml"
+    bad.write_text("SUR-Obstacles-v0: {n_envs: 0, n_timesteps: 10}\n")
+    with pytest.raises(ConfigError, match="n_envs"):
+        load_config("ppo", bad)
+    bad.write_text("SUR-Obstacles-v0: {n_timesteps: 10, learning_rat: 1}\n")
+    with pytest.raises(ConfigError, match="learning_rat"):
+        load_config("ppo", bad)
+    with pytest.raises(ConfigError, match="not found"):
+        load_config("ppo", tmp_path / "missing.yml")
+    for algo in ("ppo", "sac"):  # the shipped files are valid
+        assert load_config(algo).n_timesteps > 0

@@ -1,0 +1,211 @@
+"""Learned agents as :class:`baselines.base.Policy` objects, and their files.
+
+Two formats:
+
+* **Exported agents** (what ``agents/`` ships): a folder with ``policy.pt`` (the SB3
+  policy's ``state_dict``, read with ``torch.load(weights_only=True)``: tensors only, no
+  code), ``normalization.npz`` (the VecNormalize observation statistics) and ``card.json``
+  (algorithm, architecture, sizes, SHA-256 of both files, training facts). Loading
+  rebuilds the policy network from the card; a corrupt or mismatched file is a clear
+  error.
+* **SB3 ``.zip`` files** (checkpoints, ``final_model.zip``): SB3 unpickles parts of them,
+  which can run code, so they load only with an explicit ``trust=True``
+  (``--trust-model`` on the command line).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.base import Policy
+
+AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
+SHIPPED = {"ppo": "ppo-v0", "sac": "sac-v0"}
+CARD_SCHEMA = "sur-agent/1"
+
+
+class AgentLoadError(ValueError):
+    """A model file or folder that cannot be used; the message says why."""
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+class SB3Policy(Policy):
+    """Deterministic actions of a trained SB3 policy, with its observation normalisation."""
+
+    def __init__(self, sb3_policy, obs_mean: np.ndarray | None, obs_var: np.ndarray | None,
+                 clip_obs: float = 10.0, epsilon: float = 1e-8, name: str = "agent",
+                 version: str = "0", n_beams: int = 1):
+        super().__init__(n_beams)
+        self.name, self.version = name, version
+        self.sb3_policy = sb3_policy
+        self.obs_mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
+        self.obs_std = None if obs_var is None else np.sqrt(np.asarray(obs_var) + epsilon)
+        self.clip_obs = float(clip_obs)
+        expected = int(np.prod(sb3_policy.observation_space.shape))
+        if expected != self.obs_dim:
+            raise AgentLoadError(f"{name}: the model expects observations of size {expected}, "
+                                 f"SUR-Obstacles-v0 with {n_beams} beam(s) gives {self.obs_dim}")
+
+    def normalise(self, obs: np.ndarray) -> np.ndarray:
+        if self.obs_mean is None:
+            return obs.astype(np.float32)
+        return np.clip((obs - self.obs_mean) / self.obs_std, -self.clip_obs,
+                       self.clip_obs).astype(np.float32)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        obs = self.check_obs(obs)
+        actions, _ = self.sb3_policy.predict(self.normalise(obs), deterministic=True)
+        return np.clip(np.asarray(actions, dtype=np.float64).reshape(len(obs), 3), -1.0, 1.0)
+
+
+# ----- export / load of the safe folder format ---------------------------------------------
+def export_agent(model, vec_normalize, out_dir: Path, card: dict[str, Any]) -> Path:
+    """Write ``policy.pt``, ``normalization.npz`` and ``card.json`` for a trained model."""
+    import torch
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    torch.save(model.policy.state_dict(), out_dir / "policy.pt")
+    rms = vec_normalize.obs_rms if vec_normalize is not None else None
+    np.savez(out_dir / "normalization.npz",
+             mean=rms.mean if rms is not None else np.zeros(0),
+             var=rms.var if rms is not None else np.zeros(0),
+             clip_obs=np.array(vec_normalize.clip_obs if vec_normalize is not None else 10.0),
+             epsilon=np.array(vec_normalize.epsilon if vec_normalize is not None else 1e-8))
+    full = {
+        "schema": CARD_SCHEMA,
+        "algo": type(model).__name__.lower(),
+        "policy_kwargs": _plain(model.policy_kwargs),
+        "obs_dim": int(np.prod(model.observation_space.shape)),
+        "action_dim": int(np.prod(model.action_space.shape)),
+        "sha256": {"policy.pt": _sha256(out_dir / "policy.pt"),
+                   "normalization.npz": _sha256(out_dir / "normalization.npz")},
+        **card,
+    }
+    (out_dir / "card.json").write_text(json.dumps(full, indent=2, default=str) + "\n")
+    return out_dir
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (int, float, str, bool)) or value is None:
+        return value
+    return str(value)
+
+
+def _spaces(obs_dim: int, action_dim: int):
+    from gymnasium import spaces
+
+    return (spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32),
+            spaces.Box(-1.0, 1.0, (action_dim,), np.float32))
+
+
+def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
+    """Load an exported agent folder (safe: tensors and numbers only)."""
+    import torch
+
+    path = Path(path)
+    card_file = path / "card.json"
+    try:
+        card = json.loads(card_file.read_text())
+    except FileNotFoundError:
+        raise AgentLoadError(f"{path}: no card.json (not an exported agent folder)") from None
+    except json.JSONDecodeError as err:
+        raise AgentLoadError(f"{card_file}: corrupt JSON ({err})") from None
+    if card.get("schema") != CARD_SCHEMA:
+        raise AgentLoadError(f"{card_file}: schema {card.get('schema')!r}, expected "
+                             f"{CARD_SCHEMA!r}")
+    for fname, digest in card.get("sha256", {}).items():
+        f = path / fname
+        if not f.is_file():
+            raise AgentLoadError(f"{path}: missing {fname}")
+        if _sha256(f) != digest:
+            raise AgentLoadError(f"{f}: checksum mismatch (corrupt or modified file)")
+    obs_space, act_space = _spaces(int(card["obs_dim"]), int(card["action_dim"]))
+    kwargs = dict(card.get("policy_kwargs") or {})
+    algo = card.get("algo")
+    if algo == "ppo":
+        from stable_baselines3.common.policies import ActorCriticPolicy as cls
+    elif algo == "sac":
+        from stable_baselines3.sac.policies import SACPolicy as cls
+    else:
+        raise AgentLoadError(f"{card_file}: unknown algo {algo!r}")
+    policy = cls(obs_space, act_space, lambda _: 0.0, **kwargs)
+    try:
+        state = torch.load(path / "policy.pt", map_location="cpu", weights_only=True)
+        policy.load_state_dict(state)
+    except Exception as err:  # torch raises many types for a bad file
+        raise AgentLoadError(f"{path / 'policy.pt'}: cannot load the weights ({err})") from None
+    policy.set_training_mode(False)
+    norm = np.load(path / "normalization.npz")
+    mean = norm["mean"] if norm["mean"].size else None
+    var = norm["var"] if norm["var"].size else None
+    return SB3Policy(policy, mean, var, float(norm["clip_obs"]), float(norm["epsilon"]),
+                     name=name or card.get("name", path.name),
+                     version=str(card.get("version", "0")))
+
+
+def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
+    """An exported agent folder, or an SB3 ``.zip`` (only with ``trust=True``; its
+    VecNormalize statistics are read from ``vecnormalize.pkl`` beside it if present)."""
+    path = Path(path)
+    if path.is_dir():
+        return load_agent_dir(path)
+    if not path.exists():
+        raise AgentLoadError(f"model file not found: {path}")
+    if path.suffix != ".zip":
+        raise AgentLoadError(f"{path}: expected an exported agent folder or an SB3 .zip")
+    if not trust:
+        raise AgentLoadError(f"{path}: SB3 .zip files can run code when loaded; pass "
+                             "trust=True (--trust-model) if you trust its origin")
+    import pickle
+    import zipfile
+
+    from stable_baselines3 import PPO, SAC
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            data = json.loads(z.read("data"))
+    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as err:
+        raise AgentLoadError(f"{path}: not a readable SB3 model file ({err})") from None
+    algo = PPO if "clip_range" in data else SAC
+    try:
+        model = algo.load(path, device="cpu")
+    except Exception as err:
+        raise AgentLoadError(f"{path}: SB3 could not load it ({err})") from None
+    mean = var = None
+    clip, eps = 10.0, 1e-8
+    for candidate in (path.with_name("vecnormalize.pkl"),
+                      path.with_name(path.stem.replace("model", "vecnormalize") + ".pkl")):
+        if candidate.is_file():
+            with candidate.open("rb") as f:
+                vn = pickle.load(f)  # trusted with the model
+            mean, var, clip, eps = vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs, vn.epsilon
+            break
+    return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem)
+
+
+def shipped_agents() -> list[str]:
+    """Names of the agents shipped in ``agents/`` (those whose folder exists)."""
+    return [name for name, folder in SHIPPED.items() if (AGENTS_DIR / folder).is_dir()]
+
+
+def load_agent(name: str) -> SB3Policy:
+    """A shipped agent by name (``ppo``, ``sac``)."""
+    if name not in SHIPPED:
+        raise AgentLoadError(f"unknown agent {name!r}; shipped agents: {sorted(SHIPPED)}")
+    folder = AGENTS_DIR / SHIPPED[name]
+    if not folder.is_dir():
+        raise AgentLoadError(f"agent {name!r} is not shipped in this checkout ({folder})")
+    return load_agent_dir(folder, name=name)

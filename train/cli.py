@@ -1,0 +1,197 @@
+"""sur-train: PPO / SAC training from YAML hyperparameters, with checkpoints and resume.
+
+``sur-train --algo ppo --seeds 0 1 2`` trains one run per seed (parallel local processes
+by default, ``--backend ray`` on a Ray cluster), each in ``runs/<algo>/seed<k>/``:
+TensorBoard logs, checkpoints (model, VecNormalize statistics, SAC replay buffer) every
+``--checkpoint-freq`` steps, held-out evaluation every ``--eval-freq`` steps,
+``final_model.zip`` and ``export/`` (the safe agent folder, see ``train/agents.py``).
+``--resume`` continues a killed run from its last checkpoint with the step count going on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ALGOS = ("ppo", "sac")
+EVAL_SCENARIO = "procedural-medium"  # held out: drawn from seeds the pool never uses
+EVAL_SEED = 424242
+EVAL_EPISODES = 10
+
+
+def _configure_threads(torch_threads: int) -> None:
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    import torch
+
+    torch.set_num_threads(torch_threads)
+
+
+def _git_commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def _latest_checkpoint(run_dir: Path) -> tuple[Path, int] | None:
+    best = None
+    for f in (run_dir / "checkpoints").glob("model_*_steps.zip"):
+        m = re.match(r"model_(\d+)_steps", f.stem)
+        if m and (best is None or int(m.group(1)) > best[1]):
+            best = (f, int(m.group(1)))
+    return best
+
+
+def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
+              hyperparams: str | None = None, resume: bool = False, eval_freq: int = 50_000,
+              checkpoint_freq: int = 50_000, torch_threads: int = 1,
+              progress_bar: bool = True, n_envs: int | None = None) -> dict[str, Any]:
+    """Train (or resume) one seed; returns the run summary also written to run.json."""
+    _configure_threads(torch_threads)
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    import sur_gym  # noqa: F401
+    from train.agents import export_agent
+    from train.config import load_config
+    from train.distribution import LayoutPool
+    from train.vec_env import SURVecEnv
+
+    cfg = load_config(algo, hyperparams)
+    total = int(timesteps or cfg.n_timesteps)
+    n_envs = int(n_envs or cfg.n_envs)
+    run_dir = Path(out) / algo / f"seed{seed}"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    source = LayoutPool(cfg.distribution.levels, cfg.distribution.pool_size, seed)
+    env = VecMonitor(SURVecEnv(n_envs, scenario=source))
+    eval_env = VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO))
+    cls = {"ppo": PPO, "sac": SAC}[algo]
+    checkpoint = _latest_checkpoint(run_dir) if resume else None
+    if resume and checkpoint is None:
+        print(f"[{algo} seed {seed}] nothing to resume in {run_dir}, starting fresh",
+              file=sys.stderr)
+    if checkpoint is not None:
+        model_file, done_steps = checkpoint
+        stats = run_dir / "checkpoints" / f"model_vecnormalize_{done_steps}_steps.pkl"
+        env = VecNormalize.load(str(stats), env)
+        model = cls.load(model_file, env=env, device="cpu",
+                         tensorboard_log=str(run_dir / "tb"))
+        buffer = run_dir / "checkpoints" / f"model_replay_buffer_{done_steps}_steps.pkl"
+        if algo == "sac" and buffer.is_file():
+            model.load_replay_buffer(buffer)
+    else:
+        done_steps = 0
+        env = VecNormalize(env, **cfg.normalize.model_dump())
+        model = cls(cfg.policy, env, seed=seed, verbose=0, device="cpu",
+                    tensorboard_log=str(run_dir / "tb"), **cfg.hyperparams)
+    eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
+                            clip_obs=cfg.normalize.clip_obs)
+    callbacks = CallbackList([
+        CheckpointCallback(save_freq=max(checkpoint_freq // n_envs, 1),
+                           save_path=str(run_dir / "checkpoints"), name_prefix="model",
+                           save_replay_buffer=(algo == "sac"), save_vecnormalize=True),
+        _HeldOutEval(eval_env, n_eval_episodes=EVAL_EPISODES,
+                     eval_freq=max(eval_freq // n_envs, 1), log_path=str(run_dir / "eval"),
+                     best_model_save_path=str(run_dir / "best"), deterministic=True,
+                     verbose=0),
+    ])
+    started = time.time()
+    model.learn(total_timesteps=max(total - model.num_timesteps, 0), callback=callbacks,
+                reset_num_timesteps=checkpoint is None, progress_bar=progress_bar,
+                tb_log_name="run")
+    wall = time.time() - started
+    model.save(run_dir / "final_model.zip")
+    env.save(str(run_dir / "vecnormalize.pkl"))
+    summary = {
+        "algo": algo, "seed": seed, "timesteps": int(model.num_timesteps),
+        "resumed_from_steps": done_steps, "wall_time_s": round(wall, 1), "n_envs": n_envs,
+        "hyperparams_file": str(hyperparams or f"train/hyperparams/{algo}.yml"),
+        "config": cfg.model_dump(), "commit": _git_commit(),
+        "held_out_eval": {"scenario": EVAL_SCENARIO, "seed": EVAL_SEED,
+                          "episodes": EVAL_EPISODES},
+    }
+    export_agent(model, env, run_dir / "export", {
+        "name": algo, "version": "0", "seed": seed, "timesteps": int(model.num_timesteps),
+        "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
+        "hyperparams": cfg.model_dump()})
+    (run_dir / "run.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    env.close()
+    eval_env.close()
+    return summary
+
+
+class _HeldOutEval:
+    """EvalCallback on the same held-out layouts every time (re-seeded before each)."""
+
+    def __new__(cls, eval_env, **kwargs):
+        from stable_baselines3.common.callbacks import EvalCallback
+
+        class HeldOutEval(EvalCallback):
+            def _on_step(self) -> bool:
+                if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                    self.eval_env.seed(EVAL_SEED)
+                return super()._on_step()
+
+        return HeldOutEval(eval_env, **kwargs)
+
+
+def _run_seed(args: tuple) -> dict[str, Any]:
+    algo, seed, kwargs = args
+    return train_one(algo, seed, **kwargs)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="sur-train", description=__doc__.splitlines()[0])
+    parser.add_argument("--algo", choices=ALGOS, required=True)
+    parser.add_argument("--seeds", type=int, nargs="+", default=None)
+    parser.add_argument("--seed", type=int, default=0, help="one seed (if --seeds not given)")
+    parser.add_argument("--timesteps", type=int, default=None, help="default: from the YAML")
+    parser.add_argument("--hyperparams", default=None, help="YAML file (default: shipped)")
+    parser.add_argument("--n-envs", type=int, default=None)
+    parser.add_argument("--out", default="runs")
+    parser.add_argument("--resume", action="store_true")
+    parser.add_argument("--eval-freq", type=int, default=50_000)
+    parser.add_argument("--checkpoint-freq", type=int, default=50_000)
+    parser.add_argument("--torch-threads", type=int, default=1)
+    parser.add_argument("--workers", type=int, default=2, help="parallel local seeds")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local")
+    parser.add_argument("--address", default=None, help="Ray cluster address")
+    parser.add_argument("--no-progress", action="store_true")
+    args = parser.parse_args(argv)
+    seeds = args.seeds if args.seeds is not None else [args.seed]
+    kwargs = dict(out=Path(args.out), timesteps=args.timesteps, hyperparams=args.hyperparams,
+                  resume=args.resume, eval_freq=args.eval_freq,
+                  checkpoint_freq=args.checkpoint_freq, torch_threads=args.torch_threads,
+                  progress_bar=not args.no_progress and len(seeds) == 1, n_envs=args.n_envs)
+    jobs = [(args.algo, s, kwargs) for s in seeds]
+    if args.backend == "ray":
+        try:
+            import ray
+        except ImportError:
+            parser.error("--backend ray needs the optional extra: pip install 'sur-gym[ray]'")
+        ray.init(address=args.address, ignore_reinit_error=True)
+        remote = ray.remote(num_cpus=1)(_run_seed)
+        results = ray.get([remote.remote(j) for j in jobs])
+    elif len(jobs) == 1:
+        results = [_run_seed(jobs[0])]
+    else:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(min(args.workers, len(jobs))) as pool:
+            results = pool.map(_run_seed, jobs)
+    for r in results:
+        print(json.dumps({k: r[k] for k in ("algo", "seed", "timesteps", "wall_time_s")}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,61 @@
+"""Training configuration: RL-Zoo-style YAML hyperparameter files, validated on load."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
+ENV_ID = "SUR-Obstacles-v0"
+
+
+class ConfigError(ValueError):
+    pass
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class NormalizeSpec(_Model):
+    norm_obs: bool = True
+    norm_reward: bool = True
+    clip_obs: float = Field(10.0, gt=0)
+    gamma: float = Field(0.99, gt=0, le=1)
+
+
+class DistributionSpec(_Model):
+    """The training distribution: a weighted mixture of procedural levels."""
+
+    levels: dict[Literal["easy", "medium", "hard"], float] = {"medium": 1.0}
+    pool_size: int = Field(300, ge=1)
+
+
+class TrainConfig(_Model):
+    policy: str = "MlpPolicy"
+    n_envs: int = Field(16, ge=1)
+    n_timesteps: int = Field(ge=1)
+    normalize: NormalizeSpec = NormalizeSpec()
+    distribution: DistributionSpec = DistributionSpec()
+    hyperparams: dict[str, Any] = {}
+
+
+def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID) -> TrainConfig:
+    """The ``env_id`` block of ``path`` (default: the shipped file for ``algo``)."""
+    path = Path(path) if path else HYPERPARAMS_DIR / f"{algo}.yml"
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"hyperparameter file not found: {path}") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML: {err}") from None
+    if not isinstance(data, dict) or env_id not in data:
+        raise ConfigError(f"{path}: no block for env id {env_id!r}")
+    try:
+        return TrainConfig.model_validate(data[env_id])
+    except ValidationError as err:
+        lines = [f"{'.'.join(str(x) for x in e['loc'])}: {e['msg']}" for e in err.errors()]
+        raise ConfigError(f"{path} [{env_id}]: " + "; ".join(lines)) from None

@@ -1,0 +1,24 @@
+# PPO hyperparameters, RL-Zoo style: keyed by env id; anchors share blocks.
+# Read by `sur-train --algo ppo` (train/config.py validates every key).
+common: &common
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, gamma: 0.99}
+  distribution: &training_distribution
+    levels: {easy: 0.3, medium: 0.5, hard: 0.2}  # procedural levels and their weights
+    pool_size: 300  # pre-generated layouts per level (held-out eval uses other seeds)
+
+SUR-Obstacles-v0:
+  <<: *common
+  n_envs: 16
+  n_timesteps: 2000000
+  hyperparams:
+    n_steps: 256
+    batch_size: 512
+    n_epochs: 10
+    gamma: 0.99
+    gae_lambda: 0.95
+    learning_rate: 3.0e-4
+    clip_range: 0.2
+    ent_coef: 0.0
+    max_grad_norm: 0.5
+    policy_kwargs: {net_arch: {pi: [128, 128], vf: [128, 128]}, log_std_init: -0.5}
