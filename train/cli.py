@@ -57,7 +57,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     """Train (or resume) one seed; returns the run summary also written to run.json."""
     _configure_threads(torch_threads)
     from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     import sur_gym  # noqa: F401
