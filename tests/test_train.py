@@ -118,3 +118,28 @@ def test_hyperparameter_file_errors_name_the_problem(tmp_path):
         load_config("ppo", tmp_path / "missing.yml")
     for algo in ("ppo", "sac"):  # the shipped files are valid
         assert load_config(algo).n_timesteps > 0
+
+
+def test_tightened_layouts_are_valid_and_near_the_surface():
+    from sur_gym.parameters import HULL_RADIUS_M
+    from sur_gym.scenarios import Scenario, generate_procedural
+    from train.distribution import LayoutPool, tighten
+
+    rng = np.random.default_rng(0)
+    moved = 0
+    for level in ("easy", "medium", "hard"):
+        for seed in range(10):
+            original = generate_procedural(level, seed)
+            tight = tighten(original, rng)
+            Scenario.model_validate(tight.to_dict())  # still a valid scenario
+            top = max(p[2] for p in tight.robots[0].path_m)
+            if tight is not original:
+                moved += 1
+                # lifted toward the surface, the hull still at least 8 cm under it
+                assert max(p[2] for p in original.robots[0].path_m) < top
+                assert top <= -HULL_RADIUS_M - 0.08 + 1e-9
+    assert moved >= 25
+    pool = LayoutPool({"easy": 1.0}, 6, seed=1, tight_fraction=1.0)
+    again = LayoutPool({"easy": 1.0}, 6, seed=1, tight_fraction=1.0)
+    assert [s.to_dict() for s in pool.pools[0]] == [s.to_dict() for s in again.pools[0]]
+    assert all(s.name.endswith("+tight") for s in pool.pools[0])

@@ -71,7 +71,8 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     n_envs = int(n_envs or cfg.n_envs)
     run_dir = Path(out) / algo / f"seed{seed}"
     run_dir.mkdir(parents=True, exist_ok=True)
-    source = LayoutPool(cfg.distribution.levels, cfg.distribution.pool_size, seed)
+    source = LayoutPool(cfg.distribution.levels, cfg.distribution.pool_size, seed,
+                        cfg.distribution.tight_fraction)
     env = VecMonitor(SURVecEnv(n_envs, scenario=source))
     eval_env = VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO))
     cls = {"ppo": PPO, "sac": SAC}[algo]

@@ -32,6 +32,8 @@ class DistributionSpec(_Model):
 
     levels: dict[Literal["easy", "medium", "hard"], float] = {"medium": 1.0}
     pool_size: int = Field(300, ge=1)
+    # fraction of layouts moved next to the surface and walled in (train.distribution)
+    tight_fraction: float = Field(0.0, ge=0.0, le=1.0)
 
 
 class TrainConfig(_Model):

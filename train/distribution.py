@@ -8,13 +8,73 @@ so agents are scored on layouts they never saw.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
-from sur_gym.scenarios import Scenario, ScenarioSource, generate_procedural
+from sur_gym.parameters import HULL_RADIUS_M
+from sur_gym.scenarios import Scenario, ScenarioError, ScenarioSource, generate_procedural
+
+
+def tighten(scenario: Scenario, rng: np.random.Generator) -> Scenario:
+    """A copy of a procedural layout moved close to the surface and (in a pool) with the
+    walls drawn in around it: the conditions of the paper's pool experiments (hull top
+    0.15 m under the surface, walls 0.25 m away), which the generator's roomy layouts
+    never show. Falls back to the original layout if the result is not valid."""
+    d = copy.deepcopy(scenario.to_dict())
+    robots, obstacles = d["robots"], d["obstacles"]
+    points = [p for r in robots for p in r["path_m"]] + [r["start_m"] for r in robots
+                                                         if r["start_m"] is not None]
+    top = max(p[2] for p in points)
+    target_top = -HULL_RADIUS_M - rng.uniform(0.08, 0.35)  # hull top 8-35 cm under
+    dz = target_top - top
+    for o in obstacles:  # spheres must stay submerged: limit the lift
+        if o["type"] == "sphere":
+            zs = [o["center_m"][2]] + ([o["motion"]["to_m"][2]] if "to_m" in o["motion"] else [])
+            dz = min(dz, min(-(z + o["radius_m"]) - 0.02 for z in zs))
+    if dz <= 0.0:
+        return scenario
+
+    def up(p):
+        return [p[0], p[1], p[2] + dz]
+
+    for r in robots:
+        r["path_m"] = [up(p) for p in r["path_m"]]
+        if r["start_m"] is not None:
+            r["start_m"] = up(r["start_m"])
+    for o in obstacles:
+        o["center_m"] = up(o["center_m"])
+        for key in ("to_m", "orbit_center_m"):
+            if key in o["motion"]:
+                o["motion"][key] = up(o["motion"][key])
+        if o["type"] == "cylinder":  # cut what would stick out of the water
+            bottom = o["center_m"][2] - o["height_m"] / 2
+            top_z = min(o["center_m"][2] + o["height_m"] / 2, 0.0)
+            o["height_m"] = top_z - bottom
+            o["center_m"][2] = (top_z + bottom) / 2
+    if d["bounds"]["type"] == "pool":
+        d["bounds"]["min_m"][2] = d["bounds"]["min_m"][2] + dz
+        lo = np.min(points, axis=0)[:2] - HULL_RADIUS_M - rng.uniform(0.2, 0.6, size=2)
+        hi = np.max(points, axis=0)[:2] + HULL_RADIUS_M + rng.uniform(0.2, 0.6, size=2)
+        for o in obstacles:  # keep every obstacle (and its motion) inside
+            for c in [o["center_m"]] + [o["motion"][k] for k in ("to_m",) if k in o["motion"]]:
+                lo = np.minimum(lo, np.array(c[:2]) - o["radius_m"] - 0.05)
+                hi = np.maximum(hi, np.array(c[:2]) + o["radius_m"] + 0.05)
+        d["bounds"]["min_m"][:2] = np.maximum(d["bounds"]["min_m"][:2], lo).tolist()
+        d["bounds"]["max_m"][:2] = np.minimum(d["bounds"]["max_m"][:2], hi).tolist()
+    d["name"] = scenario.name + "+tight"
+    try:
+        return Scenario.model_validate(d)
+    except (ScenarioError, ValueError):
+        return scenario
 
 
 class LayoutPool(ScenarioSource):
-    def __init__(self, levels: dict[str, float], pool_size: int, seed: int):
+    """``pool_size`` layouts per level; a fraction ``tight_fraction`` of them passed
+    through :func:`tighten`."""
+
+    def __init__(self, levels: dict[str, float], pool_size: int, seed: int,
+                 tight_fraction: float = 0.0):
         names = sorted(levels)
         weights = np.array([float(levels[k]) for k in names])
         if len(names) == 0 or (weights < 0).any() or weights.sum() <= 0:
@@ -24,9 +84,15 @@ class LayoutPool(ScenarioSource):
         self._scenario = None
         self.weights = weights / weights.sum()
         rng = np.random.default_rng([seed, 8725])  # disjoint from the eval suites' seeds
-        self.pools: list[list[Scenario]] = [
-            [generate_procedural(level, rng) for _ in range(pool_size)] if w > 0 else []
-            for level, w in zip(names, self.weights)]
+        self.pools: list[list[Scenario]] = []
+        for level, w in zip(names, self.weights):
+            pool = []
+            for _ in range(pool_size if w > 0 else 0):
+                layout = generate_procedural(level, rng)
+                if rng.uniform() < tight_fraction:
+                    layout = tighten(layout, rng)
+                pool.append(layout)
+            self.pools.append(pool)
 
     def sample(self, rng: np.random.Generator) -> Scenario:
         level = rng.choice(len(self.pools), p=self.weights)

@@ -6,6 +6,7 @@ common: &common
   distribution: &training_distribution
     levels: {easy: 0.3, medium: 0.5, hard: 0.2}  # procedural levels and their weights
     pool_size: 300  # pre-generated layouts per level (held-out eval uses other seeds)
+    tight_fraction: 0.5  # near the surface, walls drawn in (the paper's pool conditions)
 
 SUR-Obstacles-v0:
   <<: *common

@@ -5,6 +5,7 @@ common: &common
   distribution:
     levels: {easy: 0.3, medium: 0.5, hard: 0.2}
     pool_size: 300
+    tight_fraction: 0.5
 
 SUR-Obstacles-v0:
   <<: *common
