@@ -5,8 +5,11 @@ Every row runs the same loop: random actions drawn from the env's own action spa
 whole step, and would hide the simulator's speed), then ``step`` and resets (autoreset for
 vector envs, counted like Gymnasium's ``benchmark_vector_step``) for a fixed wall time:
 - single env: ``gym.make("SUR-Obstacles-v0")`` vs ``gym.make("CartPole-v1")``;
-- native vector env at 1, 64 and 1024 robots (robot-steps/s) vs a ``SyncVectorEnv`` of
-  single SUR envs (what users would get without the native one).
+- native vector env at 1, 64 and 1024 robots (robot-steps/s; serial, and the largest
+  also with ``--threads`` kernel threads) vs a ``SyncVectorEnv`` of single SUR envs
+  (what users would get without the native one);
+- the multi-robot PettingZoo ``parallel_env`` (agent-steps/s, beside the single env's
+  steps/s) and the shared-parameter SB3 adapter over several worlds.
 """
 
 from __future__ import annotations
@@ -67,32 +70,51 @@ def benchmark_vector(env, seconds: float, seed: int = 0) -> float:
 
 
 def measure(scenario: str, seconds: float, sizes: list[int], sync_size: int,
-            repeat: int = 1) -> dict:
+            repeat: int = 1, threads: int = 2, multi_scenario: str = "multi_swap4",
+            multi_worlds: int = 64) -> dict:
     """Every row ``repeat`` times, interleaved (machine drift hits all rows alike); the
     median is reported."""
     cart = gym.make("CartPole-v1")
     single = gym.make(ENV_ID, scenario=scenario)
-    vectors = {n: gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
-                               scenario=scenario) for n in sizes}
+    vectors = {f"SUR vector x{n}": gym.make_vec(
+        ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=scenario)
+        for n in sizes}
+    big = max(sizes)
+    if threads > 1:
+        vectors[f"SUR vector x{big}, {threads} threads"] = gym.make_vec(
+            ENV_ID, num_envs=big, vectorization_mode="vector_entry_point", scenario=scenario,
+            num_threads=threads)
     sync = gym.make_vec(ENV_ID, num_envs=sync_size, vectorization_mode="sync",
                         scenario=scenario)
     samples: dict[str, list[float]] = {}
     for _ in range(repeat):
         samples.setdefault("CartPole-v1 (single)", []).append(benchmark_single(cart, seconds))
         samples.setdefault("SUR single", []).append(benchmark_single(single, seconds))
-        for n, venv in vectors.items():
-            samples.setdefault(f"SUR vector x{n}", []).append(benchmark_vector(venv, seconds))
+        for name, venv in vectors.items():
+            samples.setdefault(name, []).append(benchmark_vector(venv, seconds))
         samples.setdefault(f"SUR SyncVectorEnv x{sync_size}", []).append(
             benchmark_vector(sync, seconds))
+        if multi_worlds > 0:
+            from train.multi import benchmark_multi
+
+            m = benchmark_multi(seconds, multi_scenario, multi_worlds)
+            samples.setdefault("SUR multi parallel_env (agent-steps/s)", []).append(
+                m["parallel_env_agent_steps_per_s"])
+            samples.setdefault(f"SUR multi VecEnv x{multi_worlds} worlds", []).append(
+                m["vec_env_steps_per_s"])
     for venv in [*vectors.values(), sync]:
         venv.close()
     rows = {name: float(np.median(values)) for name, values in samples.items()}
     ratios = {
         "single / CartPole-v1": rows["SUR single"] / rows["CartPole-v1 (single)"],
     }
-    big = max(sizes)
-    ratios[f"vector x{big} / SyncVectorEnv x{sync_size}"] = (
-        rows[f"SUR vector x{big}"] / rows[f"SUR SyncVectorEnv x{sync_size}"])
+    for name in vectors:
+        if name.startswith(f"SUR vector x{big}"):
+            ratios[f"{name[4:]} / SyncVectorEnv x{sync_size}"] = (
+                rows[name] / rows[f"SUR SyncVectorEnv x{sync_size}"])
+    if multi_worlds > 0:
+        ratios["multi parallel_env / single"] = (
+            rows["SUR multi parallel_env (agent-steps/s)"] / rows["SUR single"])
     return {"steps_per_s": rows, "ratios": ratios}
 
 
@@ -103,10 +125,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 64, 1024])
     parser.add_argument("--sync-size", type=int, default=64)
     parser.add_argument("--repeat", type=int, default=3, help="median of this many runs")
+    parser.add_argument("--threads", type=int, default=2,
+                        help="also time the largest vector env with this many kernel threads")
+    parser.add_argument("--multi-scenario", default="multi_swap4")
+    parser.add_argument("--multi-worlds", type=int, default=64, help="0 skips the multi rows")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args(argv)
     started = time.time()
-    result = measure(args.scenario, args.seconds, args.sizes, args.sync_size, args.repeat)
+    result = measure(args.scenario, args.seconds, args.sizes, args.sync_size, args.repeat,
+                     args.threads, args.multi_scenario, args.multi_worlds)
     result["meta"] = {
         "scenario": args.scenario, "seconds_per_row": args.seconds, "repeat": args.repeat,
         "python": sys.version.split()[0], "gymnasium": gym.__version__,
@@ -119,11 +146,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(f"sur-bench on scenario {args.scenario!r} ({os.cpu_count()} CPUs, median of "
           f"{args.repeat} x {args.seconds:g} s per row)")
-    print(f"{'environment':34s} {'(robot-)steps/s':>16s}")
+    print(f"{'environment':42s} {'(robot-)steps/s':>16s}")
     for name, value in result["steps_per_s"].items():
-        print(f"{name:34s} {value:16,.0f}")
+        print(f"{name:42s} {value:16,.0f}")
     for name, value in result["ratios"].items():
-        print(f"{name:34s} {value:16.2f}x")
+        print(f"{name:42s} {value:16.2f}x")
     return 0
 
 

@@ -93,7 +93,11 @@ class Renderer:
             if trail is not None and len(trail) > 1:
                 ax.plot(trail[:, a], trail[:, c], color="tab:blue", lw=1.2, label="robot")
             ax.add_patch(Circle((pos[a], pos[c]), hull, fill=False, ec="tab:blue", lw=1.5))
-            heading = math.degrees(psi) if c == 1 else -math.degrees(theta)
+            # the beam axis projected on this view: (cos psi cos theta, sin psi cos theta,
+            # -sin theta) in world coordinates
+            axis = (math.cos(psi) * math.cos(theta), math.sin(psi) * math.cos(theta),
+                    -math.sin(theta))
+            heading = math.degrees(math.atan2(axis[c], axis[a]))
             apex = (pos[a] + hull * math.cos(math.radians(heading)),
                     pos[c] + hull * math.sin(math.radians(heading)))
             ax.add_patch(Wedge(apex, reading, heading - math.degrees(half_cone),

@@ -300,7 +300,7 @@ def _renamed(fn, name):
 _world_update_serial = numba.njit(cache=True)(_renamed(_world_update_impl, "_world_serial"))
 _world_update_parallel = numba.njit(cache=True, parallel=True)(
     _renamed(_world_update_impl, "_world_parallel"))
-#: batches at least this large use the threaded kernel
+#: batches at least this large use the threaded kernel when threads are enabled
 PARALLEL_MIN_ROBOTS = 256
 
 
@@ -329,12 +329,18 @@ class World:
         lookahead_m: float = 1.0,
         safety_band_m: float = 0.1,
         reward_weights: dict[str, float] | None = None,
+        num_threads: int = 1,
     ):
         if n_robots < 1:
             raise ValueError(f"n_robots must be >= 1, got {n_robots}")
         if not (dt_s > 0 and math.isfinite(dt_s)) or int(substeps) < 1:
             raise ValueError(f"need dt_s > 0 and substeps >= 1, got {dt_s}, {substeps}")
         self.n = int(n_robots)
+        if int(num_threads) < 1:
+            raise ValueError(f"num_threads must be >= 1, got {num_threads}")
+        # threads are opt-in: on 2 busy cores the threaded kernel's barrier made a step
+        # 30x slower, while serial costs at most 2x on an idle machine
+        self.num_threads = min(int(num_threads), numba.config.NUMBA_NUM_THREADS)
         self.params = params
         self.sensor = sensor_config or sensor.SensorConfig()
         weights = dict(DEFAULT_REWARD_WEIGHTS)
@@ -354,25 +360,7 @@ class World:
         self.table = np.zeros((n, TABLE_SIZE))
         self.itable = np.zeros((n, ITABLE_SIZE), dtype=np.int64)
         self.flags = np.zeros((n, 2), dtype=np.bool_)
-        # named views into the tables
-        self.coef = self.table[:, T_COEF:T_DIST_PAR]
-        self.dist_par = self.table[:, T_DIST_PAR:T_DIST_STATE]
-        self.dist_state = self.table[:, T_DIST_STATE:T_TARGET]
-        self.target = self.table[:, T_TARGET:T_TARGET + 3]
-        self.target_radius = self.table[:, T_TARGET_RADIUS]
-        self.activation_radius = self.table[:, T_ACTIVATION]
-        self.time_limit = self.table[:, T_TIME_LIMIT]
-        self.sensor_next = self.table[:, T_SENSOR_NEXT]
-        self.t = self.table[:, T_TIME]
-        self.prev_action = self.table[:, T_PREV_ACTION:T_PREV_ACTION + 3]
-        self.s_along = self.table[:, T_S_ALONG]
-        self.bounds = self.table[:, T_BOUNDS:TABLE_SIZE]
-        self.n_obs = self.itable[:, I_N_OBS]
-        self.n_wp = self.itable[:, I_N_WP]
-        self.seg = self.itable[:, I_SEG]
-        self.groups = self.itable[:, I_GROUP_START:I_GROUP_END + 1]
-        self.collision = self.flags[:, F_COLLISION]
-        self.reached = self.flags[:, F_REACHED]
+        self._bind_views()
         self.coef[:] = dynamics.coefficients(params)
         self.dist_par[:, currents.D_CURRENT_TAU] = 1.0
         self.dist_par[:, currents.D_FORCE_TAU] = 1.0
@@ -400,6 +388,41 @@ class World:
         self._none = np.zeros(n, dtype=np.bool_)
         self._nominal_coef = dynamics.coefficients(params)
         self._scene_cache: dict[int, tuple] = {}
+
+    _VIEWS = ("coef", "dist_par", "dist_state", "target", "target_radius",
+              "activation_radius", "time_limit", "sensor_next", "t", "prev_action", "s_along",
+              "bounds", "n_obs", "n_wp", "seg", "groups", "collision", "reached")
+
+    def _bind_views(self):
+        """Named views into the packed tables (never copies: the kernel writes the tables)."""
+        self.coef = self.table[:, T_COEF:T_DIST_PAR]
+        self.dist_par = self.table[:, T_DIST_PAR:T_DIST_STATE]
+        self.dist_state = self.table[:, T_DIST_STATE:T_TARGET]
+        self.target = self.table[:, T_TARGET:T_TARGET + 3]
+        self.target_radius = self.table[:, T_TARGET_RADIUS]
+        self.activation_radius = self.table[:, T_ACTIVATION]
+        self.time_limit = self.table[:, T_TIME_LIMIT]
+        self.sensor_next = self.table[:, T_SENSOR_NEXT]
+        self.t = self.table[:, T_TIME]
+        self.prev_action = self.table[:, T_PREV_ACTION:T_PREV_ACTION + 3]
+        self.s_along = self.table[:, T_S_ALONG]
+        self.bounds = self.table[:, T_BOUNDS:TABLE_SIZE]
+        self.n_obs = self.itable[:, I_N_OBS]
+        self.n_wp = self.itable[:, I_N_WP]
+        self.seg = self.itable[:, I_SEG]
+        self.groups = self.itable[:, I_GROUP_START:I_GROUP_END + 1]
+        self.collision = self.flags[:, F_COLLISION]
+        self.reached = self.flags[:, F_REACHED]
+
+    def __getstate__(self):
+        # views would unpickle as independent copies; rebuild them from the tables instead
+        state = {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
+        state["_scene_cache"] = {}
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._bind_views()
 
     # ----- capacity of the per-robot tables -------------------------------------------
     def _grow(self, name: str, axis_size: int, fill: float = 0.0):
@@ -575,8 +598,8 @@ class World:
         self._update(live, observe, live, actions)
 
     def _update(self, integrate, observe, with_reward, actions):
-        if self.n >= PARALLEL_MIN_ROBOTS and numba.get_num_threads() > 1:
-            kernel, chunks = _world_update_parallel, numba.get_num_threads()
+        if self.num_threads > 1 and self.n >= PARALLEL_MIN_ROBOTS:
+            kernel, chunks = _world_update_parallel, self.num_threads
         else:
             kernel, chunks = _world_update_serial, 1
         kernel(chunks, integrate, observe, with_reward, actions, self.state, self.table,

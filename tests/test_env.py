@@ -65,18 +65,48 @@ def test_disturbed_rollouts_differ_between_seeds():
     assert not np.array_equal(a[-1], b[-1])
 
 
-def test_pickle_round_trip_continues_identically():
-    env = gym.make(ENV_ID, scenario="case1_tracking").unwrapped
+def test_pickle_round_trip_continues_identically_to_the_episode_end():
+    env = gym.make(ENV_ID, scenario="table3").unwrapped
     env.reset(seed=5)
     for _ in range(30):
         env.step(np.array([0.7, 0.1, 0.05]))
     clone = pickle.loads(pickle.dumps(env))
-    for _ in range(50):
-        a = np.array([0.5, -0.2, 0.1])
+    for _ in range(400):  # full ahead into the pole: both copies must end together
+        a = np.array([0.9, 0.0, 0.0])
         r1 = env.step(a)
         r2 = clone.step(a)
         np.testing.assert_array_equal(r1[0], r2[0])
-        assert r1[1] == r2[1]
+        assert r1[1:4] == r2[1:4]
+        assert r1[4]["collision"] == r2[4]["collision"]
+        if r1[2] or r1[3]:
+            break
+    assert r2[2] and r2[4]["collision"]
+    # and the clone's next episode is loaded into its own tables
+    clone.reset(seed=1)
+    env.reset(seed=1)
+    np.testing.assert_array_equal(clone.step(np.zeros(3))[0], env.step(np.zeros(3))[0])
+
+
+def test_multi_robot_scenario_in_the_single_env_points_to_multi_v0():
+    from sur_gym.scenarios import SHIPPED_MULTI_SCENARIOS
+
+    with pytest.raises(ValueError, match="multi_v0"):
+        gym.make(ENV_ID, scenario=SHIPPED_MULTI_SCENARIOS[0])
+
+
+def test_threaded_vector_env_gives_the_serial_numbers():
+    kw = dict(num_envs=256, vectorization_mode="vector_entry_point", scenario="procedural-easy")
+    serial = gym.make_vec(ENV_ID, **kw)
+    threaded = gym.make_vec(ENV_ID, num_threads=2, **kw)
+    o1, _ = serial.reset(seed=3)
+    o2, _ = threaded.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        a = rng.uniform(-1, 1, (256, 3))
+        o1, r1, *_ = serial.step(a)
+        o2, r2, *_ = threaded.step(a)
+    np.testing.assert_array_equal(o1, o2)
+    np.testing.assert_array_equal(r1, r2)
 
 
 def test_reward_is_the_sum_of_its_terms():

@@ -147,6 +147,16 @@ class _HeldOutEval:
 
 def _run_seed(args: tuple) -> dict[str, Any]:
     algo, seed, kwargs = args
+    multi = kwargs.pop("multi", None)
+    if multi is not None:  # shared-parameter PPO on every robot (train/multi.py)
+        _configure_threads(kwargs["torch_threads"])
+        from train.multi import train_multi
+
+        return train_multi(seed, kwargs["timesteps"], kwargs["out"], scenario=multi["scenario"],
+                           n_worlds=multi["n_worlds"], hyperparams=kwargs["hyperparams"],
+                           torch_threads=kwargs["torch_threads"],
+                           progress_bar=kwargs["progress_bar"],
+                           checkpoint_freq=kwargs["checkpoint_freq"])
     return train_one(algo, seed, **kwargs)
 
 
@@ -167,13 +177,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--backend", choices=("local", "ray"), default="local")
     parser.add_argument("--address", default=None, help="Ray cluster address")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--multi", action="store_true",
+                        help="shared-parameter PPO on a multi-robot scenario (sur_gym.multi_v0)")
+    parser.add_argument("--scenario", default=None, help="with --multi: the training "
+                        "scenario (default procedural-multi-medium)")
+    parser.add_argument("--n-worlds", type=int, default=None, help="with --multi")
     args = parser.parse_args(argv)
+    if args.multi and args.algo != "ppo":
+        parser.error("--multi trains shared-parameter PPO: use --algo ppo")
+    if args.multi and args.resume:
+        parser.error("--resume is not supported with --multi")
+    if not args.multi and (args.scenario or args.n_worlds):
+        parser.error("--scenario and --n-worlds go with --multi (single-robot training "
+                     "uses the YAML's procedural distribution)")
     seeds = args.seeds if args.seeds is not None else [args.seed]
     kwargs = dict(out=Path(args.out), timesteps=args.timesteps, hyperparams=args.hyperparams,
                   resume=args.resume, eval_freq=args.eval_freq,
                   checkpoint_freq=args.checkpoint_freq, torch_threads=args.torch_threads,
                   progress_bar=not args.no_progress and len(seeds) == 1, n_envs=args.n_envs)
-    jobs = [(args.algo, s, kwargs) for s in seeds]
+    if args.multi:
+        kwargs["multi"] = {"scenario": args.scenario or "procedural-multi-medium",
+                           "n_worlds": args.n_worlds}
+    jobs = [(args.algo, s, dict(kwargs)) for s in seeds]
     if args.backend == "ray":
         try:
             import ray
@@ -190,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
         with mp.get_context("spawn").Pool(min(args.workers, len(jobs))) as pool:
             results = pool.map(_run_seed, jobs)
     for r in results:
-        print(json.dumps({k: r[k] for k in ("algo", "seed", "timesteps", "wall_time_s")}))
+        print(json.dumps({k: r.get(k) for k in ("algo", "seed", "timesteps", "wall_time_s")}))
     return 0
 
 

@@ -115,18 +115,27 @@ def check_actions(actions: Any, n: int) -> np.ndarray:
 class _SURTask:
     """What the single and vector env share: the world, spaces and per-robot info."""
 
+    single_robot = True  # the multi-robot face (sur_gym.multi_v0) sets False
+
     def _init_task(self, n, scenario, sensor, dt_s, substeps, lookahead_m, reward_weights,
-                   safety_band_m, cost_margin_m, params):
+                   safety_band_m, cost_margin_m, params, num_threads=1):
         self.sensor_config = _sensor_config(sensor)
         self.params = params or DEFAULT_PARAMS
         if not isinstance(self.params, SURParams):
             raise TypeError("params must be a SURParams")
         self.world = world_mod.World(n, self.params, self.sensor_config, dt_s, substeps,
-                                     lookahead_m, safety_band_m, reward_weights)
+                                     lookahead_m, safety_band_m, reward_weights, num_threads)
         self.cost_margin_m = float(cost_margin_m)
         self.obs_layout = world_mod.observation_layout(self.sensor_config.n_beams)
-        self.source = scenario_source(scenario)
+        self.source = self._check_source(scenario_source(scenario))
         self.reward_names = world_mod.REWARD_TERMS
+
+    def _check_source(self, source):
+        fixed = source.scenario
+        if self.single_robot and fixed is not None and len(fixed.robots) != 1:
+            raise ValueError(f"scenario {fixed.name!r} has {len(fixed.robots)} robots; "
+                             "SUR-Obstacles-v0 is single-robot, use sur_gym.multi_v0")
+        return source
 
     def _info(self, i: int, terms: list[float] | None = None,
               flags: list[bool] | None = None) -> dict[str, Any]:
@@ -181,7 +190,7 @@ class SURObstaclesEnv(_SURTask, gym.Env):
         super().reset(seed=seed)
         options = dict(options or {})
         if "scenario" in options:
-            self.source = scenario_source(options.pop("scenario"))
+            self.source = self._check_source(scenario_source(options.pop("scenario")))
         if options:
             raise ValueError(f"unknown reset options {sorted(options)}; known: ['scenario']")
         self._scenario = self.source.sample(self.np_random)
@@ -231,7 +240,9 @@ class SURObstaclesVectorEnv(_SURTask, gym.vector.VectorEnv):
     Gymnasium 1.x: ``NEXT_STEP`` by default (the step after an episode ends resets that
     sub-env and returns its first observation with reward 0), or ``SAME_STEP`` (reset at
     once; the last observation is in ``infos["final_obs"]``, its info in
-    ``infos["final_info"]``)."""
+    ``infos["final_info"]``). ``num_threads > 1`` runs the kernel on that many threads for
+    batches of 256 robots or more (about 2x on 2 idle cores; on busy cores it can be far
+    slower than serial, hence opt-in)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10,
                 "autoreset_mode": gym.vector.AutoresetMode.NEXT_STEP}
@@ -241,7 +252,8 @@ class SURObstaclesVectorEnv(_SURTask, gym.vector.VectorEnv):
                  dt_s: float = 0.1, substeps: int = 1, lookahead_m: float = 1.0,
                  reward_weights: dict[str, float] | None = None, safety_band_m: float = 0.1,
                  cost_margin_m: float = 0.05, params: SURParams | None = None,
-                 autoreset_mode: str | gym.vector.AutoresetMode = "NextStep"):
+                 autoreset_mode: str | gym.vector.AutoresetMode = "NextStep",
+                 num_threads: int = 1):
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         mode = gym.vector.AutoresetMode(autoreset_mode)
@@ -250,7 +262,7 @@ class SURObstaclesVectorEnv(_SURTask, gym.vector.VectorEnv):
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.autoreset_mode = mode
         self._init_task(self.num_envs, scenario, sensor, dt_s, substeps, lookahead_m,
-                        reward_weights, safety_band_m, cost_margin_m, params)
+                        reward_weights, safety_band_m, cost_margin_m, params, num_threads)
         self.single_observation_space = observation_space(self.sensor_config.n_beams)
         self.single_action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -291,7 +303,7 @@ class SURObstaclesVectorEnv(_SURTask, gym.vector.VectorEnv):
         options = dict(options or {})
         reset_mask = options.pop("reset_mask", None)
         if "scenario" in options:
-            self.source = scenario_source(options.pop("scenario"))
+            self.source = self._check_source(scenario_source(options.pop("scenario")))
         if options:
             raise ValueError(f"unknown reset options {sorted(options)}; "
                              "known: ['scenario', 'reset_mask']")

@@ -7,9 +7,11 @@ Usage::
     s = load_scenario("my_layout.yaml")          # a user file (.yaml, .yml or .json)
     s = load_scenario("procedural-hard@7")       # one frozen generated instance
     src = scenario_source("procedural-medium")   # a new layout at every sample(rng)
+    s = load_scenario("multi_swap4")             # a shipped multi-robot layout
+    s = load_scenario("procedural-multi-hard@7") # a generated multi-robot layout
 
 Every failure (bad file, unknown name, invalid content) raises :class:`ScenarioError`.
-See ``docs/scenarios.md``.
+See ``docs/scenarios.md`` and, for the multi-robot ones, ``docs/multi.md``.
 """
 
 from __future__ import annotations
@@ -26,7 +28,14 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from sur_gym.scenarios.procedural import PROCEDURAL_LEVELS, generate_procedural
+from sur_gym.scenarios.procedural import (
+    MAX_MULTI_ROBOTS,
+    MULTI_LEVELS,
+    PROCEDURAL_LEVELS,
+    generate_procedural,
+    generate_procedural_multi,
+    multi_robot_problems,
+)
 from sur_gym.scenarios.schema import (
     MIN_WAYPOINT_SPACING_M,
     OBSTACLE_CLEARANCE_M,
@@ -55,9 +64,12 @@ from sur_gym.scenarios.schema import (
 __all__ = [
     "MIN_WAYPOINT_SPACING_M",
     "OBSTACLE_CLEARANCE_M",
+    "MAX_MULTI_ROBOTS",
+    "MultiProceduralSource",
     "PROCEDURAL_LEVELS",
     "ROBOT_START_SPACING_M",
     "SCHEMA_ID",
+    "SHIPPED_MULTI_SCENARIOS",
     "SHIPPED_SCENARIOS",
     "Bounds",
     "CircleMotion",
@@ -80,7 +92,10 @@ __all__ = [
     "UncertaintySpec",
     "Vec3",
     "generate_procedural",
+    "generate_procedural_multi",
     "load_scenario",
+    "multi_robot_problems",
+    "robots_per_episode",
     "scenario_source",
     "shipped_scenario_path",
     "validate_scenario_dict",
@@ -95,6 +110,18 @@ SHIPPED_SCENARIOS: tuple[str, ...] = (
     "pool_obstacles",
 )
 
+#: Multi-robot scenarios (several SURs, each a moving obstacle to the others), shipped in
+#: ``data/multi/``; see docs/multi.md. Kept apart from SHIPPED_SCENARIOS, which the
+#: single-robot env and its suites cover.
+SHIPPED_MULTI_SCENARIOS: tuple[str, ...] = (
+    "multi_crossing",
+    "multi_headon_pool",
+    "multi_swap4",
+)
+
+_PROCEDURAL_MULTI_RE = re.compile(
+    r"^procedural-multi(?P<n>\d+)?-(?P<level>[A-Za-z_]+)(?:@(?P<seed>.*))?$"
+)
 _PROCEDURAL_RE = re.compile(r"^procedural-(?P<level>[A-Za-z_]+)(?:@(?P<seed>.*))?$")
 _FILE_SUFFIXES = (".yaml", ".yml", ".json")
 # discriminator tags pydantic inserts into error locations; no field has these names
@@ -113,9 +140,11 @@ class ScenarioError(ValueError):
 
 def _syntax_help() -> str:
     return (
-        f"shipped scenarios: {', '.join(SHIPPED_SCENARIOS)}; procedural: "
+        f"shipped scenarios: {', '.join(SHIPPED_SCENARIOS)}; multi-robot: "
+        f"{', '.join(SHIPPED_MULTI_SCENARIOS)}; procedural: "
         f"'procedural-<level>' or 'procedural-<level>@<seed>' with level in "
-        f"{', '.join(PROCEDURAL_LEVELS)}; or a path to a .yaml/.yml/.json file"
+        f"{', '.join(PROCEDURAL_LEVELS)}; multi-robot procedural: "
+        f"'procedural-multi[<n>]-<level>[@<seed>]'; or a path to a .yaml/.yml/.json file"
     )
 
 
@@ -176,7 +205,10 @@ def validate_scenario_dict(data: Any, source: str = "<dict>") -> Scenario:
 
 
 def shipped_scenario_path(name: str) -> Path:
-    """Path of the YAML file of a shipped scenario."""
+    """Path of the YAML file of a shipped (single- or multi-robot) scenario."""
+    if name in SHIPPED_MULTI_SCENARIOS:
+        return Path(str(resources.files("sur_gym.scenarios") / "data" / "multi"
+                        / f"{name}.yaml"))
     if name not in SHIPPED_SCENARIOS:
         raise ScenarioError(f"unknown shipped scenario '{name}'; {_syntax_help()}")
     return Path(str(resources.files("sur_gym.scenarios") / "data" / f"{name}.yaml"))
@@ -218,12 +250,42 @@ def _parse_procedural(spec: str) -> tuple[str, int | None] | None:
     return level, int(seed_text)
 
 
+def _parse_procedural_multi(spec: str) -> tuple[str, int | None, int | None] | None:
+    """``procedural-multi[<n>]-<level>[@<seed>]`` -> (level, n_robots or None, seed)."""
+    m = _PROCEDURAL_MULTI_RE.match(spec)
+    if m is None:
+        return None
+    level, n_text, seed_text = m.group("level"), m.group("n"), m.group("seed")
+    if level not in MULTI_LEVELS:
+        raise ScenarioError(
+            f"unknown procedural level '{level}' in '{spec}': use one of "
+            f"{', '.join(PROCEDURAL_LEVELS)}"
+        )
+    n = None
+    if n_text is not None:
+        n = int(n_text)
+        if not 2 <= n <= MAX_MULTI_ROBOTS:
+            raise ScenarioError(
+                f"bad robot count in '{spec}': procedural-multi<n>-{level} needs 2 <= n <= "
+                f"{MAX_MULTI_ROBOTS}"
+            )
+    if seed_text is None:
+        return level, n, None
+    if not seed_text.isdigit():
+        raise ScenarioError(
+            f"bad procedural seed in '{spec}': expected "
+            f"'procedural-multi{n_text or ''}-{level}@<non-negative integer>'"
+        )
+    return level, n, int(seed_text)
+
+
 def load_scenario(spec: Scenario | Mapping[str, Any] | str | PathLike[str]) -> Scenario:
     """Resolve ``spec`` to one validated Scenario.
 
     ``spec``: a Scenario (returned as is), a dict (validated), a shipped name, a path to
-    a .yaml/.yml/.json file, or ``"procedural-<level>@<seed>"``. A procedural spec
-    without a seed has no single layout: use :func:`scenario_source` for it.
+    a .yaml/.yml/.json file, ``"procedural-<level>@<seed>"`` or (several robots)
+    ``"procedural-multi[<n>]-<level>@<seed>"``. A procedural spec without a seed has no
+    single layout: use :func:`scenario_source` for it.
     """
     if isinstance(spec, Scenario):
         return spec
@@ -235,8 +297,17 @@ def load_scenario(spec: Scenario | Mapping[str, Any] | str | PathLike[str]) -> S
         raise ScenarioError(
             f"cannot load a scenario from a {type(spec).__name__}; {_syntax_help()}"
         )
-    if spec in SHIPPED_SCENARIOS:
+    if spec in SHIPPED_SCENARIOS or spec in SHIPPED_MULTI_SCENARIOS:
         return _load_file(shipped_scenario_path(spec))
+    multi = _parse_procedural_multi(spec)
+    if multi is not None:
+        level, n, seed = multi
+        if seed is None:
+            raise ScenarioError(
+                f"'{spec}' draws a new layout at every reset; use "
+                f"scenario_source('{spec}') or give a seed: '{spec}@<seed>'"
+            )
+        return generate_procedural_multi(level, seed, n)
     proc = _parse_procedural(spec)
     if proc is not None:
         level, seed = proc
@@ -287,12 +358,42 @@ class ScenarioSource:
         return f"ScenarioSource({self.name!r}, {kind})"
 
 
+class MultiProceduralSource(ScenarioSource):
+    """A new multi-robot layout (:func:`generate_procedural_multi`) at every sample;
+    ``n_robots`` is fixed, so an env built on it has fixed agents."""
+
+    def __init__(self, level: str, n_robots: int | None = None):
+        default = MULTI_LEVELS[level].n_robots
+        self.n_robots = default if n_robots is None else int(n_robots)
+        count = "" if self.n_robots == default else str(self.n_robots)
+        super().__init__(f"procedural-multi{count}-{level}", level=level)
+
+    def sample(self, rng: np.random.Generator) -> Scenario:
+        assert self.level is not None
+        return generate_procedural_multi(self.level, rng, self.n_robots)
+
+    def __repr__(self) -> str:
+        return f"MultiProceduralSource({self.level!r}, n_robots={self.n_robots})"
+
+
+def robots_per_episode(source: ScenarioSource) -> int:
+    """How many robots every scenario of ``source`` has (1 for a single-robot
+    procedural source; a custom source may say with an ``n_robots`` attribute)."""
+    if source.scenario is not None:
+        return len(source.scenario.robots)
+    return int(getattr(source, "n_robots", 1))
+
+
 def scenario_source(spec: Any) -> ScenarioSource:
     """A :class:`ScenarioSource` for anything :func:`load_scenario` accepts, plus
-    ``"procedural-<level>"`` (a new layout at every sample)."""
+    ``"procedural-<level>"`` and ``"procedural-multi[<n>]-<level>"`` (a new layout at
+    every sample)."""
     if isinstance(spec, ScenarioSource):
         return spec
     if isinstance(spec, str):
+        multi = _parse_procedural_multi(spec)
+        if multi is not None and multi[2] is None:
+            return MultiProceduralSource(multi[0], multi[1])
         proc = _parse_procedural(spec)
         if proc is not None and proc[1] is None:
             return ScenarioSource(f"procedural-{proc[0]}", level=proc[0])

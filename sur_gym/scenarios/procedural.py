@@ -37,6 +37,10 @@ far from every wall, so a free lateral passage around each one always exists. Mo
 trajectories stay inside the box and at least 0.1 m clear of the static obstacles and
 of each other. The time limit is path length / 0.1 m/s + 30 s. Each candidate is
 validated; every placement step retries a bounded number of times.
+
+``generate_procedural_multi(level, seed_or_rng, n_robots)`` draws multi-robot layouts
+(several SURs whose paths cross near one point, plus static obstacles and movers away
+from it); its table and rules are in docs/multi.md.
 """
 
 from __future__ import annotations
@@ -704,4 +708,334 @@ def generate_procedural(level: str, seed_or_rng: int | np.random.Generator) -> S
     raise RuntimeError(
         f"procedural generator could not build a '{level}' layout in "
         f"{_MAX_LAYOUT_ATTEMPTS} attempts (this is a bug)"
+    )
+
+
+# ----------------------------------------------------------------------------------------
+# multi-robot layouts
+# ----------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class MultiLevelSpec:
+    """A multi-robot level; disturbances, open-water share and mover speeds come from
+    the single-robot level of the same name (:data:`LEVELS`)."""
+
+    box_m: tuple[float, float, float]
+    n_robots: int  # default robot count of the level
+    path_length_m: tuple[float, float]
+    depth_spread_m: float  # per-robot depth offsets in +- this around a shared depth
+    bend_prob: float  # chance that a path gets one bend before the crossing
+    n_static: tuple[int, int]
+    n_moving: tuple[int, int]
+
+
+MULTI_LEVELS: dict[str, MultiLevelSpec] = {
+    "easy": MultiLevelSpec((8.0, 8.0, 3.0), 2, (5.0, 6.0), 0.0, 0.0, (0, 1), (0, 0)),
+    "medium": MultiLevelSpec((10.0, 10.0, 3.0), 3, (6.0, 7.5), 0.2, 0.3, (1, 2), (0, 1)),
+    "hard": MultiLevelSpec((12.0, 12.0, 3.0), 4, (7.0, 9.0), 0.3, 0.6, (2, 4), (1, 1)),
+}
+MAX_MULTI_ROBOTS = 8
+#: A robot that arrived parks at its target: it keeps this much more than touching
+#: hulls (3-D) from every other robot's reference path (past that robot's first
+#: ``MULTI_DEPARTURE_M`` of path, which it has left long before anyone arrives).
+MULTI_PARK_MARGIN_M = 0.3
+MULTI_DEPARTURE_M = 1.2
+#: Starts (and targets) of different robots are at least this far apart.
+MULTI_END_SPACING_M = 2.0 * R_HULL + 0.5
+#: Path length needed per robot (beyond the level's range) so that the ends spread out.
+MULTI_LENGTH_PER_ROBOT_M = 1.0
+#: Radius around the common crossing point kept free of static obstacles and movers.
+MULTI_CONFLICT_RADIUS_M = 1.2
+
+
+def _subpath(path: np.ndarray, s0: float) -> np.ndarray:
+    """The polyline from arc length ``s0`` on (the whole path if s0 <= 0)."""
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    acc = 0.0
+    for k, length in enumerate(seg):
+        if acc + length > s0:
+            frac = max(0.0, (s0 - acc) / length)
+            return np.vstack([path[k] + frac * (path[k + 1] - path[k]), path[k + 1:]])
+        acc += length
+    return path[-1:].repeat(2, axis=0)
+
+
+def multi_robot_problems(s: Scenario) -> list[str]:
+    """Rules a multi-robot scenario should meet beyond the schema (which already keeps
+    the starts apart): robots that arrive park at their targets, so the targets are
+    apart from each other and off the other robots' reference paths (past their first
+    ``MULTI_DEPARTURE_M``). Empty for a one-robot scenario."""
+    from sur_gym.path import distance_to_polyline
+    from sur_gym.scenarios.schema import ROBOT_START_SPACING_M
+
+    problems: list[str] = []
+    n = len(s.robots)
+    need_apart = 2.0 * R_HULL + ROBOT_START_SPACING_M
+    need_off = 2.0 * R_HULL + MULTI_PARK_MARGIN_M
+    targets = [s.target(i) for i in range(n)]
+    for a in range(n):
+        for b in range(a + 1, n):
+            d = float(np.linalg.norm(targets[a] - targets[b]))
+            if d < need_apart:
+                problems.append(f"robots[{b}]: target is {d:.3g} m from the target of "
+                                f"robots[{a}] (need >= {need_apart:g} m)")
+    for k in range(n):
+        for j in range(n):
+            if j == k:
+                continue
+            rest = _subpath(s.path_array(j), MULTI_DEPARTURE_M)
+            d = float(distance_to_polyline(targets[k][None], rest)[0])
+            if d < need_off:
+                problems.append(
+                    f"robots[{k}]: target is {d:.3g} m from the path of robots[{j}] (need "
+                    f">= {need_off:g} m past its first {MULTI_DEPARTURE_M:g} m: a robot "
+                    f"that arrived would block it)")
+    return problems
+
+
+class _MultiLayout:
+    """One attempt at a multi-robot layout (raises _Reject when it does not fit)."""
+
+    def __init__(self, level: str, n: int, rng: np.random.Generator):
+        self.level, self.n, self.rng = level, n, rng
+        self.spec, self.base = MULTI_LEVELS[level], LEVELS[level]
+        # more robots need longer paths (their 2n ends spread around the crossing) and
+        # a larger box; the level's own count fits its table values
+        lo, hi = self.spec.path_length_m
+        extra = max(0.0, MULTI_LENGTH_PER_ROBOT_M * n - lo)
+        self.lengths = (lo + extra, hi + extra)
+        sx, sy, sz = self.spec.box_m
+        if extra > 0.0:
+            side = self.lengths[1] + 2.0 * _XY_MARGIN_M + 1.0
+            sx, sy = max(sx, side), max(sy, side)
+        self.lo = np.array([0.0, 0.0, -sz])
+        self.hi = np.array([sx, sy, 0.0])
+        self.open_water = bool(rng.random() < self.base.open_water_prob)
+        self.paths: list[np.ndarray] = []
+        self.obstacles: list[dict[str, Any]] = []
+        self.footprints: list[_Footprint] = []
+
+    def draw_paths(self) -> None:
+        rng, spec, n = self.rng, self.spec, self.n
+        lengths = rng.uniform(*self.lengths, size=n)
+        room = 0.5 * (self.hi[:2] - self.lo[:2]) - _XY_MARGIN_M - 0.6 * lengths.max()
+        jitter = np.maximum(room, 0.0)
+        c = 0.5 * (self.lo[:2] + self.hi[:2]) + rng.uniform(-1.0, 1.0, size=2) * jitter
+        self.centre = c
+        z0 = rng.uniform(_Z_PATH[0] + spec.depth_spread_m + 0.2,
+                         _Z_PATH[1] - spec.depth_spread_m - 0.2)
+        theta0 = rng.uniform(0.0, math.pi)
+        self.paths = []
+        for k in range(n):
+            theta = theta0 + math.pi * k / n + rng.uniform(-0.3, 0.3) * math.pi / n
+            u = np.array([math.cos(theta), math.sin(theta)])
+            if rng.random() < 0.5:
+                u = -u
+            perp = np.array([-u[1], u[0]])
+            length = float(lengths[k])
+            shift = rng.uniform(-0.1, 0.1) * length  # staggers the arrivals at the crossing
+            mid = c + rng.uniform(-0.3, 0.3) * perp  # lines miss the centre by up to 0.3 m
+            z = z0 + rng.uniform(-spec.depth_spread_m, spec.depth_spread_m)
+            start = np.array([*(mid - (0.5 * length + shift) * u), z])
+            target = np.array([*(mid + (0.5 * length - shift) * u), z])
+            points = [start]
+            if rng.random() < spec.bend_prob:
+                frac = rng.uniform(0.2, 0.3)
+                side = 1.0 if rng.random() < 0.5 else -1.0
+                bend_xy = start[:2] + frac * length * u + side * rng.uniform(0.4, 0.9) * perp
+                dz = rng.uniform(-0.2, 0.2) * frac * length if self.level == "hard" else 0.0
+                points.append(np.array([*bend_xy, z + dz]))
+            points.append(target)
+            path = np.array(points)
+            lo, hi = self.lo[:2] + _XY_MARGIN_M, self.hi[:2] - _XY_MARGIN_M
+            if np.any(path[:, :2] < lo) or np.any(path[:, :2] > hi):
+                raise _Reject("path outside the working region")
+            if np.any(path[:, 2] < _Z_PATH[0]) or np.any(path[:, 2] > _Z_PATH[1]):
+                raise _Reject("path outside the depth band")
+            self.paths.append(path)
+        ends = [p[0] for p in self.paths] + [p[-1] for p in self.paths]
+        for a in range(len(ends)):
+            for b in range(a + 1, len(ends)):
+                if b == a + n:  # a robot's own start and target
+                    continue
+                if np.linalg.norm(ends[a] - ends[b]) < MULTI_END_SPACING_M:
+                    raise _Reject("starts or targets too close")
+
+    def _ends(self) -> list[np.ndarray]:
+        return [p[0] for p in self.paths] + [p[-1] for p in self.paths]
+
+    def _fits(self, fp: _Footprint, parked_gap: float) -> bool:
+        """Clear of starts, targets, the conflict zone, the walls and placed footprints."""
+        for k, p in enumerate(self._ends()):
+            gap = END_CLEARANCE_M if k < self.n else parked_gap  # targets: parked robots
+            if fp.distance(_Footprint.point(p, 0.0, parked=False)) - fp.radius < R_HULL + gap:
+                return False
+        zone = _Footprint.point(np.array([*self.centre, 0.0]), 0.0, parked=False)
+        if fp.distance(zone) - fp.radius < MULTI_CONFLICT_RADIUS_M:
+            return False
+        wall_gap = PASSAGE_GAP_M if (fp.parked and not self.open_water) else 0.05
+        x0, y0, x1, y1 = fp.extent()
+        m = fp.radius + wall_gap
+        if x0 - m < self.lo[0] or y0 - m < self.lo[1] or x1 + m > self.hi[0] or y1 + m > self.hi[1]:
+            return False
+        for other in self.footprints:
+            gap = PASSAGE_GAP_M if (fp.parked and other.parked) else 0.1
+            if fp.distance(other) - fp.radius - other.radius < gap:
+                return False
+        return True
+
+    def _path_point(self, k: int, lo_margin: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """A random point of path ``k`` at least ``lo_margin`` from its ends and outside
+        the conflict zone, with the horizontal tangent there."""
+        path = self.paths[k]
+        seg = np.diff(path, axis=0)
+        lengths = np.linalg.norm(seg, axis=1)
+        total = float(lengths.sum())
+        if total < 2 * lo_margin:
+            return None
+        s = self.rng.uniform(lo_margin, total - lo_margin)
+        j = 0
+        while j < len(lengths) - 1 and s > lengths[j]:
+            s -= lengths[j]
+            j += 1
+        p = path[j] + min(s / lengths[j], 1.0) * seg[j]
+        if np.linalg.norm(p[:2] - self.centre) < MULTI_CONFLICT_RADIUS_M + 0.4:
+            return None
+        return p, seg[j, :2] / np.linalg.norm(seg[j, :2])
+
+    def place_static(self, count: int) -> None:
+        rng = self.rng
+        floor = self.lo[2]
+        for i in range(count):
+            for _ in range(_MAX_OBSTACLE_ATTEMPTS):
+                hit = self._path_point(int(rng.integers(self.n)), 1.2)
+                if hit is None:
+                    continue
+                p, tangent = hit
+                normal = np.array([-tangent[1], tangent[0]])
+                name = f"S{i + 1}"
+                if rng.random() < 0.5:
+                    r = rng.uniform(0.15, 0.35)
+                    c = np.array([*(p[:2] + rng.uniform(-0.5, 0.5) * (r + R_HULL) * normal),
+                                  p[2] + rng.uniform(-0.4, 0.4) * (r + R_HULL)])
+                    if c[2] - r < floor or c[2] + r > 0.0:
+                        continue
+                    ob: dict[str, Any] = {"type": "sphere", "name": name, "center_m": c,
+                                          "radius_m": r}
+                else:
+                    r = rng.uniform(0.05, 0.25)
+                    c = np.array([*(p[:2] + rng.uniform(-0.6, 0.6) * (r + R_HULL) * normal),
+                                  0.5 * floor])
+                    ob = {"type": "cylinder", "name": name, "center_m": c, "radius_m": r,
+                          "height_m": -floor}
+                fp = _Footprint.point(c, r, parked=True)
+                if self._fits(fp, PASSAGE_GAP_M):
+                    self.obstacles.append(ob)
+                    self.footprints.append(fp)
+                    break
+            else:
+                raise _Reject("static obstacle")
+
+    def place_movers(self, count: int) -> None:
+        rng = self.rng
+        for i in range(count):
+            for _ in range(_MAX_OBSTACLE_ATTEMPTS):
+                hit = self._path_point(int(rng.integers(self.n)), 1.5)
+                if hit is None:
+                    continue
+                p, tangent = hit
+                r = rng.uniform(0.15, 0.3)
+                z = p[2] + rng.uniform(-0.1, 0.1)
+                if z - r < self.lo[2] + 0.05 or z + r > -0.05:
+                    continue
+                angle = math.atan2(tangent[1], tangent[0]) + math.pi / 2 + rng.uniform(-0.4, 0.4)
+                nrm = np.array([math.cos(angle), math.sin(angle)])
+                amp_min = r + R_HULL + 0.3  # the far ends leave the path free
+                q = p[:2] - rng.uniform(amp_min, 1.8) * nrm
+                to = p[:2] + rng.uniform(amp_min, 1.8) * nrm
+                fp = _Footprint(_xy(q), _xy(to), r, parked=False)
+                if not self._fits(fp, END_CLEARANCE_M):
+                    continue
+                speed = rng.uniform(*self.base.mover_speed_mps)
+                self.obstacles.append({
+                    "type": "sphere", "name": f"D{i + 1}", "center_m": np.array([*q, z]),
+                    "radius_m": r,
+                    "motion": {"type": "shuttle", "to_m": np.array([*to, z]), "speed_mps": speed},
+                })
+                self.footprints.append(fp)
+                break
+            else:
+                raise _Reject("moving obstacle")
+
+
+def generate_procedural_multi(level: str, seed_or_rng: int | np.random.Generator,
+                              n_robots: int | None = None) -> Scenario:
+    """A valid multi-robot scenario of difficulty ``level``: ``n_robots`` (default: 2, 3
+    and 4 for easy, medium and hard; at most :data:`MAX_MULTI_ROBOTS`) SURs whose
+    reference paths all cross near one point, plus static obstacles (and, at medium and
+    hard, a shuttling mover) away from that point. See docs/multi.md for the rules.
+
+    With an int seed the result is deterministic and named
+    ``procedural-multi-<level>@<seed>`` (``procedural-multi<n>-<level>@<seed>`` for a
+    robot count other than the level's default), which
+    :func:`sur_gym.scenarios.load_scenario` accepts.
+    """
+    if level not in MULTI_LEVELS:
+        from sur_gym.scenarios import ScenarioError
+
+        raise ScenarioError(
+            f"unknown procedural level '{level}': use one of {', '.join(PROCEDURAL_LEVELS)}"
+        )
+    spec = MULTI_LEVELS[level]
+    n = spec.n_robots if n_robots is None else n_robots
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not (
+            2 <= n <= MAX_MULTI_ROBOTS):
+        raise ValueError(f"n_robots must be an int in [2, {MAX_MULTI_ROBOTS}], got {n!r}")
+    n = int(n)
+    rng, seed = _as_rng(seed_or_rng)
+    count = "" if n == spec.n_robots else str(n)
+    name = f"procedural-multi{count}-{level}" + (f"@{seed}" if seed is not None else "")
+    n_static = int(rng.integers(spec.n_static[0], spec.n_static[1] + 1))
+    n_moving = int(rng.integers(spec.n_moving[0], spec.n_moving[1] + 1))
+    for _ in range(_MAX_LAYOUT_ATTEMPTS):
+        layout = _MultiLayout(level, n, rng)
+        try:
+            layout.draw_paths()
+            layout.place_static(n_static)
+            layout.place_movers(n_moving)
+        except _Reject:
+            continue
+        lengths = [float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+                   for p in layout.paths]
+        bounds: dict[str, Any] = (
+            {"type": "open_water"}
+            if layout.open_water
+            else {"type": "pool", "min_m": layout.lo, "max_m": layout.hi}
+        )
+        data = _round({
+            "name": name,
+            "description": (
+                f"Procedurally generated multi-robot layout, level '{level}': {n} SURs "
+                f"whose paths ({min(lengths):.1f}-{max(lengths):.1f} m) cross near "
+                f"({layout.centre[0]:.1f}, {layout.centre[1]:.1f}), {n_static} static and "
+                f"{n_moving} moving obstacles."
+            ),
+            "paper_ref": "procedural (sur_gym.scenarios.procedural); not from the paper",
+            "bounds": bounds,
+            "robots": [{"name": f"sur{k}", "path_m": [list(p) for p in path]}
+                       for k, path in enumerate(layout.paths)],
+            "obstacles": layout.obstacles,
+            "disturbance": _disturbance(layout.base, rng),
+        })
+        data["time_limit_s"] = float(
+            math.ceil(max(lengths) / TIME_LIMIT_SPEED_MPS + TIME_LIMIT_EXTRA_S))
+        try:
+            scenario = Scenario.model_validate(data)
+        except ValueError:  # rounding pushed something over a limit: draw again
+            continue
+        if multi_robot_problems(scenario):
+            continue
+        return scenario
+    raise RuntimeError(
+        f"procedural generator could not build a multi-robot '{level}' layout with {n} "
+        f"robots in {_MAX_LAYOUT_ATTEMPTS} attempts"
     )
