@@ -11,8 +11,9 @@ sensor samples at ``rate_hz`` and holds its last reading between samples.
 Geometry: for a sphere the nearest point inside the cone is exact (along the centre
 direction when it lies in the cone, else on the cone's boundary ray nearest to it). A
 vertical cylinder is treated as the sphere of its radius centred on its axis at the height
-where the beam axis passes it (clamped to the cylinder's extent): exact for a level beam,
-an approximation for pitched beams. Obstacles scatter diffusely (any part inside the
+where the beam axis passes it: exact for a level beam, an approximation for pitched
+beams; a beam passing over (under) the cylinder sees the nearest point of its top
+(bottom) rim. Obstacles scatter diffusely (any part inside the
 cone echoes); smooth planes (pool walls, floor, the water surface) reflect specularly and
 echo only when their normal lies inside the cone, at the perpendicular distance, so a
 level beam near the surface does not see the surface at grazing incidence.
@@ -124,14 +125,24 @@ def true_range(ax, ay, az, bx, by, bz, half, min_range, obstacles, centers, n_ob
     for k in range(n_obs):
         row = obstacles[k]
         cx, cy, cz = centers[k, 0], centers[k, 1], centers[k, 2]
+        radius = row[O_RADIUS]
         if int(row[O_KIND]) != KIND_SPHERE:
-            # the cylinder's axis point at the beam axis height, clamped to its extent
+            # the cylinder's axis point at the beam axis height ...
             horiz = math.hypot(cx - ax, cy - ay)
             bh = math.hypot(bx, by)
             zc = az + (bz / bh) * horiz if bh > 1e-9 else az
             hh = row[O_HALF_HEIGHT]
-            cz = min(cz + hh, max(cz - hh, zc))
-        r = sphere_range(ax, ay, az, bx, by, bz, cos_half, half, cx, cy, cz, row[O_RADIUS])
+            if cz - hh <= zc <= cz + hh:
+                cz = zc
+            else:
+                # ... or, when the beam passes over (under) it, the nearest point of its
+                # top (bottom) rim: a mound must not echo above its own top
+                cz = cz + hh if zc > cz + hh else cz - hh
+                if horiz > radius:
+                    cx += radius * (ax - cx) / horiz
+                    cy += radius * (ay - cy) / horiz
+                    radius = 1e-3
+        r = sphere_range(ax, ay, az, bx, by, bz, cos_half, half, cx, cy, cz, radius)
         if min_range <= r < best:
             best = r
     for j in range(n_peers):

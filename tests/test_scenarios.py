@@ -180,7 +180,10 @@ def test_case_study_layouts():
 
 def test_pool_experiments():
     pt = load_scenario("pool_tracking")
-    assert min(pt.path_array()[:, 2]) == pytest.approx(-0.5)
+    # the dive puts the hull top at the paper's 0.5 m depth; the level legs keep table3's
+    # 0.15 m between the hull top and the surface
+    assert min(pt.path_array()[:, 2]) + HULL_RADIUS_M == pytest.approx(-0.5)
+    assert max(pt.path_array()[:, 2]) + HULL_RADIUS_M == pytest.approx(-0.15)
     assert 30 <= pt.path_length_m() / 0.18 <= 38  # about 34 s
     po = load_scenario("pool_obstacles")
     assert np.ptp(po.path_array()[:, 2]) == 0  # horizontal plane

@@ -81,10 +81,13 @@ def test_an_echo_inside_the_blind_zone_does_not_hide_a_farther_one():
 def test_level_beam_on_vertical_cylinder_reads_horizontal_distance():
     row = cylinder_row((1.2, 0.0, -0.5), 0.05, 1.0)
     assert cone_range([row], apex=(0.0, 0.0, -0.4)) == pytest.approx(1.15)
-    # passing above a short pillar: its top rim is what the cone sees
-    low = cylinder_row((1.2, 0.0, -2.0), 0.05, 0.4)  # top at z = -1.8
-    got = cone_range([low], apex=(0.0, 0.0, -0.4))
-    assert math.isinf(got) or got > 1.15
+    # passing 0.3 m above a wide mound (top at z = -0.7, radius 0.5, 1.5 m away): the
+    # nearest top-rim point (1.0, 0, -0.7) is 16.7 deg under the axis, inside the cone
+    mound = cylinder_row((1.5, 0.0, -1.2), 0.5, 1.0)
+    got = cone_range([mound], apex=(0.0, 0.0, -0.4))
+    assert got == pytest.approx(math.hypot(1.0, 0.3), abs=2e-3)
+    # 0.6 m above it the rim is 31 deg under the axis: outside the 22.5 deg half cone
+    assert math.isinf(cone_range([mound], apex=(0.0, 0.0, -0.1)))
 
 
 def test_wall_ahead_and_oblique_wall():

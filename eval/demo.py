@@ -1,0 +1,67 @@
+"""sur-demo: one episode of a policy on a scenario; prints its Table 3 metrics and writes
+a trajectory plot (top and side views, the env's own ``rgb_array`` render)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import sur_gym  # noqa: F401
+from eval.metrics import Trajectory, episode_metrics
+
+
+def run_demo(policy_name: str, scenario: str, seed: int, out_dir: Path) -> dict:
+    import baselines  # noqa: F401  (registers the baselines)
+    from eval.policies import load_policy
+
+    policy = load_policy(policy_name)
+    env = gym.make("SUR-Obstacles-v0", scenario=scenario, render_mode="rgb_array")
+    obs, info = env.reset(seed=seed)
+    scene = env.unwrapped.scenario
+    traj = Trajectory.start(scene, info)
+    policy.reset(obs[None], [info], [scene])
+    done = False
+    while not done:
+        action = policy.act(obs[None])[0]
+        obs, _, terminated, truncated, info = env.step(action)
+        traj.record(action, info)
+        done = terminated or truncated
+    frame = env.render()
+    env.close()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    image = out_dir / f"demo_{scene.name}.png"
+    import matplotlib.image
+
+    matplotlib.image.imsave(image, frame)
+    return {"metrics": episode_metrics(traj), "image": image, "scenario": scene.name}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="sur-demo", description=__doc__.splitlines()[0])
+    parser.add_argument("--policy", default="smc-apf")
+    parser.add_argument("--scenario", default="table3")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("out"))
+    args = parser.parse_args(argv)
+    result = run_demo(args.policy, args.scenario, args.seed, args.out)
+    m = result["metrics"]
+    print(f"{args.policy} on {result['scenario']} (seed {args.seed})")
+    rows = [("success", m["success"]), ("Length (cm)", f"{100 * m['path_length_m']:.1f}"),
+            ("Time (s)", f"{m['time_s']:.1f}"), ("Maximum error (cm)",
+                                                 f"{100 * m['max_error_m']:.2f}"),
+            ("max tracking error, no obstacle near (cm)",
+             f"{100 * m['max_tracking_error_m']:.2f}"),
+            ("min clearance (cm)", f"{100 * m['min_clearance_m']:.1f}"),
+            ("collisions", m["collisions"]), ("control effort", f"{m['control_effort']:.3f}"),
+            ("chattering", f"{m['chattering']:.4f}")]
+    for name, value in rows:
+        print(f"  {name:42s} {value}")
+    print(f"trajectory plot: {result['image']}")
+    return 0 if np.isfinite(m["time_s"]) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,189 @@
+"""Classical baselines: stability condition, convergence, smoothness, success, bad input."""
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import baselines
+import sur_gym  # noqa: F401  (registers the ids)
+from baselines.aco import ACOConfig, Grid, StaticMap, plan_aco
+from baselines.base import ObservationLayoutError
+from baselines.fuzzy import MamdaniSystem, five_terms
+from baselines.plane import PlaneModel
+from baselines.smc_apf import (
+    SlidingGains,
+    SMCAPFConfig,
+    gains_positive_definite,
+    q_matrix,
+    sliding_acceleration,
+)
+from eval.rollout import run_episodes
+from sur_gym.dynamics import horizontal_plane_rates
+from sur_gym.parameters import DEFAULT_PARAMS
+from sur_gym.scenarios import load_scenario
+
+ENV_ID = "SUR-Obstacles-v0"
+POLICIES = ("smc-apf", "pid", "fc", "aco")
+
+
+def test_import_registers_all_baselines():
+    assert set(POLICIES) <= set(baselines.known_policies())
+
+
+@pytest.mark.parametrize("channel", ["heading", "pitch"])
+def test_default_gains_satisfy_the_positive_definiteness_condition(channel):
+    g = getattr(SMCAPFConfig(), channel)
+    assert gains_positive_definite(g)
+    q = q_matrix(g)
+    # eq. (30): |Q| = h1 (k2 + k3) - 1/4 with c1 = k3
+    assert np.isclose(np.linalg.det(q), g.h1 * (g.k2 + g.k3) - 0.25)
+    assert np.all(np.linalg.eigvalsh(q) > 0)
+
+
+def test_positive_definiteness_check_rejects_bad_gains():
+    assert not gains_positive_definite(SlidingGains(k2=0.05, k3=0.05, h1=1.0, eps1=0.1,
+                                                    boundary=0.1))
+    assert not gains_positive_definite(SlidingGains(k2=1.0, k3=1.0, h1=-1.0, eps1=0.1,
+                                                    boundary=0.1))
+
+
+def test_sliding_mode_heading_converges_on_the_plane_model_from_90_degrees():
+    """Eq. (6) integrated with 10 ms steps; the yaw moment saturates at the actuator limit
+    left by the surge command (0.5)."""
+    g = SMCAPFConfig().heading
+    plane = PlaneModel.from_params(DEFAULT_PARAMS)
+    u, v, r, psi = 0.2, 0.0, 0.0, np.pi / 2
+    surge = plane.cruise_command(np.array(0.2))
+    dt = 0.01
+    for _ in range(int(20.0 / dt)):
+        accel, _ = sliding_acceleration(np.array(psi), np.array(r), np.array(0.0), g)
+        yaw = np.clip(plane.yaw_command(accel, np.array(r), np.array(u), np.array(v)),
+                      -(1 - surge), 1 - surge)
+        ud, vd, rd = horizontal_plane_rates(DEFAULT_PARAMS, u, v, r,
+                                            plane.max_surge_n * surge,
+                                            plane.max_yaw_n_m * float(yaw))
+        u, v, r = u + dt * float(ud), v + dt * float(vd), r + dt * float(rd)
+        psi += dt * r
+    assert abs(psi) < np.radians(0.5)
+    assert abs(r) < 0.01
+
+
+def test_smc_apf_commands_do_not_chatter_under_disturbance():
+    env = gym.make(ENV_ID, scenario="case1_tracking")  # current + force noise + uncertainty
+    policy = baselines.make_policy("smc-apf")
+    obs, info = env.reset(seed=0)
+    policy.reset(obs[None], [info], [env.unwrapped.scenario])
+    commands = []
+    for _ in range(300):
+        action = policy.act(obs[None])[0]
+        commands.append(action)
+        obs, *_ = env.step(action)
+    rate = np.abs(np.diff(np.array(commands), axis=0))
+    assert rate.mean() < 0.05  # mean |delta command| per step
+    assert np.percentile(rate, 99) < 0.5
+
+
+@pytest.mark.parametrize("name", POLICIES)
+def test_every_baseline_succeeds_on_table3(name):
+    results = run_episodes(baselines.make_policy(name), "table3", [0, 1, 2])
+    assert all(r["metrics"]["success"] for r in results), [r["metrics"] for r in results]
+
+
+def test_unknown_policy_name_lists_the_known_ones():
+    with pytest.raises(ValueError, match="unknown policy 'lqr'") as err:
+        baselines.make_policy("lqr")
+    for name in POLICIES:
+        assert name in str(err.value)
+
+
+@pytest.mark.parametrize("name", POLICIES)
+def test_wrong_observation_layout_is_a_clear_error(name):
+    policy = baselines.make_policy(name)
+    scen = load_scenario("table3")
+    with pytest.raises(ObservationLayoutError, match="expected"):
+        policy.reset(np.zeros((2, 27)), None, [scen, scen])
+    with pytest.raises(ObservationLayoutError, match="layout"):
+        policy.act(np.zeros((1, 31)))
+
+
+def _vector_obs(n, seeds, scenario="table3"):
+    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                        scenario=scenario)
+    obs, infos = venv.reset(seed=seeds)
+    rows = [{"position": infos["position"][i]} for i in range(n)]
+    return venv, obs, rows, list(venv.unwrapped.world.scenarios)
+
+
+@pytest.mark.parametrize("name", POLICIES)
+def test_reset_with_a_mask_resets_only_those_robots(name):
+    venv, obs, rows, scenes = _vector_obs(2, [0, 1])
+    policy = baselines.make_policy(name)
+    policy.reset(obs, rows, scenes)
+    for _ in range(15):
+        obs, *_ = venv.step(policy.act(obs))
+    venv.close()
+    before = {k: np.array(v, copy=True) for k, v in _state(policy).items()}
+    assert before["memory"][1].any()  # robot 1 has seen the pole
+    policy.reset(obs, rows, scenes, mask=np.array([True, False]))
+    after = _state(policy)
+    for key in before:
+        np.testing.assert_array_equal(after[key][1], before[key][1], err_msg=key)
+    assert not after["memory"][0].any()
+    assert after["ilos"][0].sum() == 0.0
+
+
+def _state(policy):
+    state = {"memory": policy.memory.valid, "ilos": policy.ilos,
+             "side": policy.sides.side, "mode": policy.encounter.mode}
+    if hasattr(policy, "psi_ref"):
+        state["psi_ref"] = policy.psi_ref.x
+    if hasattr(policy, "integrals"):
+        state["integrals"] = policy.integrals
+    if hasattr(policy, "plans"):
+        state["plans"] = policy.plans
+        state["tracker_integrals"] = policy.tracker.integrals
+    return state
+
+
+def test_aco_plan_clears_the_inflated_static_map():
+    scen = load_scenario("table3")
+    cfg = ACOConfig()
+    smap = StaticMap.from_scenario(scen)
+    ref = scen.path_array()
+    grid = Grid(smap, ref, cfg)
+    plan = plan_aco(grid, ref[0], ref[-1], ref, cfg, np.random.default_rng(0))
+    assert plan is not None
+    np.testing.assert_allclose(plan[0], ref[0])
+    np.testing.assert_allclose(plan[-1], ref[-1])
+    for a, b in zip(plan[:-1], plan[1:]):
+        assert grid.line_free(a, b)
+    # it goes round the pole on the +y side (the wall is on the other)
+    assert plan[:, 1].max() > 0.52 + 0.05 + 0.27
+
+
+def test_aco_needs_the_scenarios_at_reset():
+    policy = baselines.make_policy("aco")
+    env = gym.make(ENV_ID, scenario="table3")
+    obs, _ = env.reset(seed=0)
+    with pytest.raises(ValueError, match="scenario"):
+        policy.reset(obs[None])
+
+
+def test_fuzzy_engine_matches_a_hand_computed_rule_base():
+    terms = five_terms(1.0)
+    system = MamdaniSystem({"e": terms}, five_terms(1.0),
+                           [("NB", "PB"), ("NS", "PS"), ("Z", "Z"), ("PS", "NS"), ("PB", "NB")],
+                           (-1.0, 1.0), resolution=201)
+    out = system.evaluate(e=np.array([-1.0, 0.0, 0.5, 2.0]))
+    assert out[0] > 0.6 and abs(out[1]) < 1e-9 and np.isclose(out[2], -0.5, atol=0.02)
+    assert out[3] < -0.6
+    with pytest.raises(ValueError, match="unknown term"):
+        MamdaniSystem({"e": terms}, five_terms(1.0), [("XX", "Z")], (-1.0, 1.0))
+
+
+def test_policies_are_configurable_dataclasses():
+    cfg = dataclasses.replace(SMCAPFConfig(), cruise_speed_mps=0.15)
+    policy = baselines.make_policy("smc-apf", config=cfg)
+    assert policy.cfg.cruise_speed_mps == 0.15
