@@ -2,22 +2,34 @@
 
 A :class:`Trajectory` is what an episode leaves behind: the robot's positions (the start
 included), the commands, and per-step flags read from the env's ``info``. Every report,
-table and leaderboard calls :func:`episode_metrics` on it; nothing else computes a metric.
+table and leaderboard calls :func:`episode_metrics` on it, and every figure of the error
+over time calls :func:`error_series`; nothing else computes a metric. How each metric is
+labelled, scaled and aggregated in reports is :data:`METRIC_SPECS`.
 
 Definitions (units in the names):
 - ``success``: the target was reached without a collision before the time limit.
-- ``path_length_m``: distance travelled until the episode ended (Table 3 "Length").
+- ``reached``: the target was reached (hull centre within the scenario's
+  ``target_radius_m``, 0.15 m by default); a collision ends the episode first, so
+  ``reached`` implies no collision in SUR-Obstacles-v0.
+- ``path_length_m``: distance travelled until the episode ended (Table 3 "Length"); with
+  ``success`` this is the distance travelled to reach the target.
 - ``time_s``: simulated time until the episode ended (Table 3 "Time"); with ``success``
   this is the time to reach the target.
 - ``max_error_m``: largest distance from the reference path, exact distance to the
   polyline (Table 3 "Maximum error"); ``max_tracking_error_m`` the same over the steps
   with no obstacle within its activation radius (the paper's "< 0.05 m without
-  obstacles"); ``rms_error_m`` the root mean square distance.
+  obstacles"; NaN if an obstacle was active at every step); ``rms_error_m`` the root mean
+  square distance over all recorded states.
 - ``collisions``: number of collision events (0 or 1: a collision ends the episode).
-- ``min_clearance_m``: smallest hull-surface to obstacle/wall/surface distance.
+- ``min_clearance_m``: smallest hull-surface to obstacle/wall/floor/surface distance
+  (negative: the hull penetrated, i.e. a collision).
 - ``control_effort``: mean over steps of the mean squared command (0..1).
 - ``chattering``: mean over steps of the mean absolute command change (0..2), the
   smoothness measure (sliding-mode chattering shows up here).
+- ``final_distance_m``: distance from the hull centre to the target at the end.
+
+The error series holds one value per recorded state (the start included), so a
+trajectory of T steps has T + 1 errors.
 """
 
 from __future__ import annotations
@@ -30,9 +42,58 @@ import numpy as np
 
 from sur_gym.path import distance_to_polyline
 
-METRIC_NAMES = ("success", "reached", "collisions", "path_length_m", "time_s", "max_error_m",
-                "max_tracking_error_m", "rms_error_m", "min_clearance_m", "control_effort",
-                "chattering", "final_distance_m")
+
+@dataclasses.dataclass(frozen=True)
+class MetricSpec:
+    """How one metric is typed, labelled and aggregated in results and reports.
+
+    ``kind`` is the Python type of the per-episode value (``float`` metrics may be NaN);
+    ``better`` is ``"higher"``, ``"lower"`` or ``""`` (no order); ``over`` is ``"all"``
+    (aggregated over every episode) or ``"success"`` (over successful episodes only: the
+    three Table 3 metrics, length, time and maximum error, describe runs that reach the
+    target, and a run that crashes early is neither short nor accurate); reports show
+    ``value * report_scale`` in ``report_unit``.
+    """
+
+    name: str
+    kind: type
+    label: str
+    unit: str
+    better: str
+    over: str = "all"
+    report_scale: float = 1.0
+    report_unit: str = ""
+    description: str = ""
+
+
+METRIC_SPECS: dict[str, MetricSpec] = {s.name: s for s in (
+    MetricSpec("success", bool, "Success", "", "higher",
+               description="target reached without a collision before the time limit"),
+    MetricSpec("reached", bool, "Reached", "", "higher",
+               description="target reached (within target_radius_m)"),
+    MetricSpec("collisions", int, "Collisions", "", "lower",
+               description="collision events (0 or 1, a collision ends the episode)"),
+    MetricSpec("path_length_m", float, "Length", "m", "lower", "success", 100.0, "cm",
+               "distance travelled until the end (Table 3 Length)"),
+    MetricSpec("time_s", float, "Time", "s", "lower", "success", 1.0, "s",
+               "simulated time until the end (Table 3 Time)"),
+    MetricSpec("max_error_m", float, "Max error", "m", "lower", "success", 100.0, "cm",
+               "largest distance from the reference path (Table 3 Maximum error)"),
+    MetricSpec("max_tracking_error_m", float, "Max tracking error", "m", "lower", "all",
+               100.0, "cm", "largest path distance while no obstacle is active"),
+    MetricSpec("rms_error_m", float, "RMS error", "m", "lower", "all", 100.0, "cm",
+               "root mean square path distance"),
+    MetricSpec("min_clearance_m", float, "Min clearance", "m", "higher", "all", 100.0, "cm",
+               "smallest hull-surface clearance to obstacles and boundaries"),
+    MetricSpec("control_effort", float, "Control effort", "", "lower", "all", 1.0, "",
+               "mean squared command, 0..1"),
+    MetricSpec("chattering", float, "Chattering", "", "lower", "all", 1.0, "",
+               "mean absolute command change per step, 0..2"),
+    MetricSpec("final_distance_m", float, "Final distance", "m", "lower", "all", 100.0, "cm",
+               "distance to the target at the end"),
+)}
+
+METRIC_NAMES = tuple(METRIC_SPECS)
 
 
 @dataclasses.dataclass
@@ -72,10 +133,16 @@ class Trajectory:
                 "command": np.asarray(self.command).reshape(-1, 3)}
 
 
+def error_series(traj: Trajectory) -> np.ndarray:
+    """Distance (m) from the reference polyline of every recorded state [T + 1]."""
+    return distance_to_polyline(np.asarray(traj.position_m, dtype=float), traj.waypoints_m)
+
+
 def episode_metrics(traj: Trajectory) -> dict[str, float | bool | int]:
+    """Every metric of :data:`METRIC_SPECS` for one episode (see the module docstring)."""
     pos = np.asarray(traj.position_m, dtype=float)
     cmd = np.asarray(traj.command, dtype=float).reshape(-1, 3)
-    err = distance_to_polyline(pos, traj.waypoints_m)
+    err = error_series(traj)
     free = ~np.asarray(traj.obstacle_active, dtype=bool)
     steps = np.linalg.norm(np.diff(pos, axis=0), axis=1)
     final_distance = (float(np.linalg.norm(pos[-1] - traj.target_m))

@@ -1,13 +1,24 @@
-"""Run a policy on episodes of a scenario, batched on the native vector env.
+"""Run a policy on episodes, batched on the native vector env.
 
 Episode ``k`` of a batch is sub-env ``k`` reset with ``seed = seeds[k]`` (the vector env
 gives sub-env ``i`` the seed ``seed + i``, so we pass the explicit list). The batch steps
 until every episode has ended; a finished sub-env's later outputs are ignored.
+
+:func:`run_episodes` runs one scenario; :func:`run_mixed` runs (scenario, seed) pairs of
+any scenarios as a queue over at most ``max_batch`` sub-envs (*slots*): when an episode
+ends, its slot starts the next pending one, with ``reset(seed=..., options={"scenario":
+..., "reset_mask": ...})`` on the env and ``policy.reset(..., mask=...)`` on the policy,
+so the batch stays full until the queue runs dry. Every episode is still the one a single
+env gives for its scenario and seed (the vector env re-seeds a sub-env it resets; the
+policy starts the robot afresh). This matters because a vectorised policy's step costs
+about 3 ms at 10 robots and 7 ms at 100: many small batches, or a batch that keeps
+stepping robots that have finished, spend most of their time in that fixed cost.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections import deque
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -15,6 +26,7 @@ import numpy as np
 
 import sur_gym  # noqa: F401  (registers the ids)
 from eval.metrics import Trajectory, episode_metrics
+from sur_gym.scenarios import scenario_source
 
 ENV_ID = "SUR-Obstacles-v0"
 _STEP_KEYS = ("time_s", "position", "obstacle_active", "min_clearance_m", "collision",
@@ -29,32 +41,107 @@ def run_episodes(policy, scenario: Any, seeds: Sequence[int], env_kwargs: dict |
                  max_batch: int = 256) -> list[dict[str, Any]]:
     """Episodes of ``policy`` on ``scenario`` (name, path, object or procedural spec), one
     per seed. Returns, per episode: seed, scenario name, metrics and the trajectory."""
-    results: list[dict[str, Any]] = []
-    seeds = [int(s) for s in seeds]
-    for start in range(0, len(seeds), max_batch):
-        chunk = seeds[start:start + max_batch]
-        results.extend(_run_batch(policy, scenario, chunk, env_kwargs or {}))
-    return results
+    return run_mixed(policy, [(scenario, s) for s in seeds], env_kwargs, max_batch)
 
 
-def _run_batch(policy, scenario, seeds, env_kwargs):
-    n = len(seeds)
-    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
-                        scenario=scenario, **env_kwargs)
-    try:
-        obs, infos = venv.reset(seed=list(seeds))
-        world = venv.unwrapped.world
-        scenes = list(world.scenarios)
-        trajs = [Trajectory.start(scenes[i], _row(infos, i)) for i in range(n)]
-        policy.reset(obs, [_row(infos, i) for i in range(n)], scenes)
-        active = np.ones(n, dtype=bool)
-        while active.any():
-            actions = np.asarray(policy.act(obs), dtype=np.float64)
-            obs, _, terminated, truncated, infos = venv.step(actions)
-            for i in np.flatnonzero(active):
-                trajs[i].record(actions[i], _row(infos, i))
-            active &= ~(terminated | truncated)
-    finally:
-        venv.close()
-    return [{"scenario": scenes[i].name, "seed": seeds[i], "metrics": episode_metrics(trajs[i]),
-             "trajectory": trajs[i], "scene": scenes[i]} for i in range(n)]
+def run_mixed(policy, episodes: Sequence[tuple[Any, int]], env_kwargs: dict | None = None,
+              max_batch: int = 256, keep_trajectory: Callable[[int], bool] | None = None
+              ) -> list[dict[str, Any]]:
+    """Episodes of ``policy``, one per ``(scenario, seed)`` pair, at most ``max_batch`` at
+    a time on one vector env (see the module docstring); results in the input order, as
+    :func:`run_episodes` gives them. ``keep_trajectory(k)`` false drops episode k's
+    trajectory (``None`` in its result) as soon as its metrics are computed, so that long
+    queues hold only the running episodes in memory (default: keep all)."""
+    pairs = [(scenario, int(seed)) for scenario, seed in episodes]
+    if not pairs:
+        return []
+    return _Queue(policy, pairs, min(max_batch, len(pairs)), env_kwargs or {},
+                  keep_trajectory).run()
+
+
+def _scenario_key(scenario: Any) -> Any:
+    return scenario if isinstance(scenario, str) else id(scenario)
+
+
+class _Queue:
+    """Episodes ``pairs`` run through ``n`` slots of one vector env."""
+
+    def __init__(self, policy, pairs, n: int, env_kwargs: dict, keep_trajectory=None):
+        self.keep = keep_trajectory or (lambda k: True)
+        # every scenario parsed and validated once (a file costs ~20 ms), reused by resets
+        sources: dict[Any, Any] = {}
+        for scenario, _ in pairs:
+            key = _scenario_key(scenario)
+            if key not in sources:
+                sources[key] = scenario_source(scenario)
+        pairs = [(sources[_scenario_key(scenario)], seed) for scenario, seed in pairs]
+        self.policy, self.pairs, self.n = policy, pairs, n
+        self.venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                                 scenario=pairs[0][0], **env_kwargs)
+        self.pending = deque(range(len(pairs)))
+        self.slot_episode = np.full(n, -1)  # episode index per slot, -1 when idle
+        self.trajs: list[Trajectory | None] = [None] * len(pairs)
+        self.scenes: list[Any] = [None] * len(pairs)
+        self.results: list[dict[str, Any] | None] = [None] * len(pairs)
+
+    def _start(self, slots: np.ndarray, initial: bool):
+        """Start the next pending episodes in ``slots``: one masked reset per scenario
+        (``initial``: first a plain reset of every slot, which loads the env's own
+        scenario, the one of the first episode). Returns obs, infos and the scenes."""
+        seeds: list[int | None] = [None] * self.n
+        groups: dict[Any, tuple[Any, list[int]]] = {}
+        for i in slots:
+            k = self.pending.popleft()
+            self.slot_episode[i] = k
+            scenario, seeds[i] = self.pairs[k]
+            groups.setdefault(_scenario_key(scenario), (scenario, []))[1].append(int(i))
+        loaded = None
+        if initial:
+            obs, infos = self.venv.reset(seed=seeds)
+            loaded = _scenario_key(self.pairs[0][0])
+        for key, (scenario, members) in groups.items():
+            if key == loaded:
+                continue
+            mask = np.zeros(self.n, dtype=bool)
+            mask[members] = True
+            obs, infos = self.venv.reset(seed=seeds,
+                                         options={"scenario": scenario, "reset_mask": mask})
+        scenes = list(self.venv.unwrapped.world.scenarios)
+        for i in slots:
+            k = self.slot_episode[i]
+            self.scenes[k] = scenes[i]
+            self.trajs[k] = Trajectory.start(scenes[i], _row(infos, i))
+        return obs, infos, scenes
+
+    def _finish(self, i: int) -> None:
+        k = int(self.slot_episode[i])
+        self.results[k] = {"scenario": self.scenes[k].name, "seed": self.pairs[k][1],
+                           "metrics": episode_metrics(self.trajs[k]),
+                           "trajectory": self.trajs[k] if self.keep(k) else None,
+                           "scene": self.scenes[k]}
+        self.trajs[k] = None
+        self.slot_episode[i] = -1
+
+    def run(self) -> list[dict[str, Any]]:
+        all_slots = np.arange(self.n)
+        try:
+            obs, infos, scenes = self._start(all_slots, initial=True)
+            self.policy.reset(obs, [_row(infos, i) for i in all_slots], scenes)
+            while (self.slot_episode >= 0).any():
+                active = self.slot_episode >= 0
+                actions = np.asarray(self.policy.act(obs), dtype=np.float64)
+                obs, _, terminated, truncated, infos = self.venv.step(actions)
+                for i in np.flatnonzero(active):
+                    self.trajs[self.slot_episode[i]].record(actions[i], _row(infos, i))
+                ended = np.flatnonzero(active & (terminated | truncated))
+                for i in ended:
+                    self._finish(int(i))
+                refill = ended[:len(self.pending)]
+                if len(refill):
+                    obs, infos, scenes = self._start(refill, initial=False)
+                    mask = np.zeros(self.n, dtype=bool)
+                    mask[refill] = True
+                    self.policy.reset(obs, [_row(infos, i) for i in all_slots], scenes, mask)
+        finally:
+            self.venv.close()
+        return self.results

@@ -1,0 +1,161 @@
+"""Resolve ``--policy NAME_OR_PATH`` to a :class:`baselines.base.Policy`.
+
+In this order:
+
+1. a baseline name registered with :func:`baselines.base.register_policy` (every module of
+   the ``baselines`` package is imported first, so its registrations run);
+2. a shipped agent name, through ``train.agents.load_agent(name)`` (if ``train.agents``
+   exists and lists the name in ``shipped_agents()``);
+3. an existing file or folder: a trained model, through
+   ``train.agents.load_agent_file(path, trust=...)`` (an exported agent folder, or with
+   ``trust=True`` formats that unpickle code, e.g. SB3 ``.zip`` files);
+4. ``module:attribute``, a Policy class or factory importable from the Python path (how
+   to evaluate your own policy without registering it; see docs/evaluation.md).
+
+An unknown name raises :class:`PolicyError` listing the known ones. Agents that are not a
+``Policy`` but have an SB3-style ``predict(obs, deterministic=True)`` are wrapped in
+:class:`PredictPolicy`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import pkgutil
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.base import Policy, known_policies, make_policy
+
+log = logging.getLogger(__name__)
+_IMPORT_SPEC = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
+_discovered = False
+
+
+class PolicyError(ValueError):
+    """A policy name or file that cannot be resolved or loaded."""
+
+
+def discover_baselines() -> list[str]:
+    """Import every module of ``baselines`` (their ``register_policy`` calls run) and return
+    the registered names. A module that fails to import is logged and skipped."""
+    global _discovered
+    if not _discovered:
+        import baselines
+
+        for info in pkgutil.iter_modules(baselines.__path__):
+            try:
+                importlib.import_module(f"baselines.{info.name}")
+            except Exception as e:  # a broken module must not hide the working ones
+                log.warning("baselines.%s could not be imported: %s", info.name, e)
+        _discovered = True
+    return known_policies()
+
+
+def _train_agents():
+    try:
+        return importlib.import_module("train.agents")
+    except ImportError:
+        return None
+
+
+def shipped_agents() -> list[str]:
+    """Names of shipped learned agents (``train.agents.shipped_agents()``), or []."""
+    mod = _train_agents()
+    fn = getattr(mod, "shipped_agents", None)
+    return sorted(fn()) if callable(fn) else []
+
+
+def agents_status() -> str:
+    """One sentence on where learned agents come from (for reports)."""
+    mod = _train_agents()
+    if mod is None:
+        return "train.agents is not importable: no shipped agents evaluated"
+    if not callable(getattr(mod, "shipped_agents", None)):
+        return "train.agents has no shipped_agents(): no shipped agents evaluated"
+    names = shipped_agents()
+    return (f"shipped agents: {', '.join(names)}" if names
+            else "train.agents.shipped_agents() lists no agents")
+
+
+class PredictPolicy(Policy):
+    """Adapter: an object with ``predict(obs, deterministic=True) -> (actions, state)``
+    (a Stable-Baselines3 model) acting through the Policy interface."""
+
+    def __init__(self, model: Any, name: str = "agent", deterministic: bool = True):
+        super().__init__()
+        self.model = model
+        self.name = name
+        self.deterministic = deterministic
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        actions, _ = self.model.predict(self.check_obs(obs).astype(np.float32),
+                                        deterministic=self.deterministic)
+        return np.asarray(actions, dtype=np.float64).reshape(-1, 3)
+
+
+def as_policy(obj: Any, name: str) -> Policy:
+    """``obj`` as a Policy: a Policy as is, a ``predict`` model wrapped."""
+    if isinstance(obj, Policy):
+        return obj
+    if callable(getattr(obj, "predict", None)):
+        return PredictPolicy(obj, name)
+    raise PolicyError(f"policy {name!r}: loaded a {type(obj).__name__}, which is neither a "
+                      f"baselines.base.Policy nor has predict(obs, deterministic=...)")
+
+
+def _from_import(spec: str) -> Policy:
+    module, _, attr = spec.partition(":")
+    try:
+        obj: Any = importlib.import_module(module)
+        for part in attr.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as e:
+        raise PolicyError(f"policy {spec!r}: cannot import it: {e}") from None
+    is_model = isinstance(obj, Policy) or callable(getattr(obj, "predict", None))
+    if isinstance(obj, type) or (callable(obj) and not is_model):
+        obj = obj()  # a class or a factory
+    return as_policy(obj, spec)
+
+
+def _require_train(what: str, fn_name: str) -> Callable:
+    mod = _train_agents()
+    fn = getattr(mod, fn_name, None)
+    if not callable(fn):
+        where = "train.agents is not importable" if mod is None else \
+            f"train.agents has no {fn_name}()"
+        raise PolicyError(f"policy {what!r}: loading a trained model needs "
+                          f"train.agents.{fn_name}, but {where}")
+    return fn
+
+
+def known_names() -> list[str]:
+    return [*discover_baselines(), *shipped_agents()]
+
+
+def load_policy(name_or_path: str, trust: bool = False, **kwargs: Any) -> Policy:
+    """A ready Policy for a baseline name, a shipped agent, a model file or an import
+    spec (see the module docstring); ``kwargs`` go to a baseline's constructor."""
+    spec = str(name_or_path)
+    if spec in discover_baselines():
+        return make_policy(spec, **kwargs)
+    if spec in shipped_agents():
+        return as_policy(_require_train(spec, "load_agent")(spec), spec)
+    if Path(spec).exists():
+        loader = _require_train(spec, "load_agent_file")
+        try:
+            agent = loader(spec, trust=trust)
+        except PolicyError:
+            raise
+        except Exception as e:
+            raise PolicyError(f"policy file {spec!r} could not be loaded: {e}") from e
+        return as_policy(agent, Path(spec).name)
+    if _IMPORT_SPEC.match(spec):
+        return _from_import(spec)
+    known = ", ".join(known_names()) or "(none registered)"
+    raise PolicyError(f"unknown policy {spec!r}; known policies: {known}; or a path to a "
+                      f"trained model file, or module:Class")

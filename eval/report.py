@@ -1,0 +1,361 @@
+"""The leaderboard report: Markdown, and a self-contained HTML page with figures.
+
+Both are rendered from a :class:`eval.results.Leaderboard` (so ``sur-eval leaderboard
+--from reports/leaderboard.json`` rebuilds them without re-running anything):
+
+- per suite, a summary table (one row per policy, the columns of :mod:`eval.tables`:
+  IQM [95 % CI]; the best value of each column in bold) and one table per scenario;
+- for ``table3``, the paper's Table 3 beside ours (Length, Time, Maximum error);
+- figures (HTML only): every policy's first trajectory of a scenario on one figure (3-D,
+  top and side views, like the paper's Fig. 18) and the path error over time (Fig. 16),
+  for every scenario of ``paper`` and the first :data:`PLOTS_PER_SUITE` of other suites;
+- findings: the best policy per suite, and how each learned agent compares with the best
+  baseline (stated whichever way it goes);
+- provenance: protocol, commit, versions, hardware, wall time.
+
+The HTML page needs nothing from outside: inline CSS, PNGs as base64 data URIs, and a
+Content-Security-Policy that forbids loading anything else; a small inline script reports
+an image that fails to decode on the console (the browser test checks it).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from collections.abc import Sequence
+from pathlib import Path
+
+from eval import plots, tables
+from eval.atomic import atomic_write
+from eval.paper import (
+    PAPER_DIGITS,
+    PAPER_LABELS,
+    PAPER_TABLE3,
+    TABLE3_METRICS,
+    TABLE3_SCENARIO,
+)
+from eval.results import Leaderboard, ResultsFile, TrajectoryRecord, write_results
+
+PLOTS_PER_SUITE = 3  # figures for the first scenarios of a suite; all of "paper"
+FULLY_PLOTTED_SUITES = ("paper",)
+REPORT_FILES = ("leaderboard.json", "leaderboard.md", "leaderboard.html")
+
+
+# ----- data selection ------------------------------------------------------------------
+def suite_results(lb: Leaderboard, suite: str) -> list[ResultsFile]:
+    """The results of ``suite``, in the leaderboard's policy order."""
+    return [r for p in lb.policies if (r := lb.result(p, suite)) is not None]
+
+
+def first_trajectory(result: ResultsFile, scenario: str) -> TrajectoryRecord | None:
+    return next((t for t in result.trajectories if t.scenario == scenario), None)
+
+
+def plotted_scenarios(lb: Leaderboard, suite: str) -> list[str]:
+    names = lb.suites.get(suite, [])
+    return list(names) if suite in FULLY_PLOTTED_SUITES else list(names[:PLOTS_PER_SUITE])
+
+
+def is_agent(lb: Leaderboard, policy: str) -> bool:
+    return policy in lb.protocol.get("agents", [])
+
+
+def _pct(agg) -> str:
+    point, ci = tables.cell_parts(agg, "success")
+    return f"{point} % {ci}".strip()
+
+
+def findings(lb: Leaderboard) -> list[str]:
+    """Plain sentences: best success rate per suite; each agent against the best baseline."""
+    out = []
+    for suite in lb.suites:
+        results = suite_results(lb, suite)
+        if not results:
+            continue
+        rated = [r for r in results if r.aggregate.success_rate is not None]
+        if not rated:
+            continue
+        best = max(rated, key=lambda r: r.aggregate.success_rate)
+        out.append(f"{suite}: highest success rate {best.policy} "
+                   f"({_pct(best.aggregate)}).")
+        baselines = [r for r in rated if not is_agent(lb, r.policy)]
+        if not baselines:
+            continue
+        top = max(baselines, key=lambda r: r.aggregate.success_rate)
+        for r in rated:
+            if not is_agent(lb, r.policy):
+                continue
+            a_lo, a_hi = r.aggregate.success_ci95
+            b_lo, b_hi = top.aggregate.success_ci95
+            if r.aggregate.success_rate > top.aggregate.success_rate and a_lo > b_hi:
+                verdict = "beats"
+            elif a_hi < b_lo:
+                verdict = "does not beat (worse than)"
+            else:
+                verdict = "does not clearly beat (intervals overlap)"
+            out.append(f"{suite}: agent {r.policy} {verdict} the best baseline {top.policy}: "
+                       f"success {_pct(r.aggregate)} vs {_pct(top.aggregate)}.")
+    return out
+
+
+def protocol_text(lb: Leaderboard) -> str:
+    p = lb.protocol
+    seeds = ", ".join(f"{s}..{s + p['episodes'] - 1}" for s in p.get("group_seeds", []))
+    return (f"{p.get('name', '?')} protocol: {p['seed_groups']} seed groups x "
+            f"{p['episodes']} episodes per scenario (episode seeds {seeds}); "
+            f"statistics: IQM with 95 % stratified percentile-bootstrap intervals "
+            f"({p.get('n_resamples', '?')} resamples), success rate with a 95 % Wilson "
+            f"interval; length, time and maximum error over successful episodes only "
+            f"(not ranked in a suite's summary, where policies succeed on different "
+            f"scenarios).")
+
+
+def provenance_rows(lb: Leaderboard) -> list[tuple[str, str]]:
+    m = lb.meta
+    sha = m.commit.sha or "unknown"
+    dirty = {True: " (work tree modified)", False: "", None: ""}[m.commit.dirty]
+    hw = m.hardware
+    wall = f"{m.wall_time_s:.0f} s" if m.wall_time_s is not None else "–"
+    return [
+        ("generated", m.created_utc),
+        ("commit", sha + dirty),
+        ("wall time", f"{wall} ({m.settings.get('workers', '?')} workers, backend "
+                      f"{m.settings.get('backend', '?')})"),
+        ("hardware", f"{hw.get('cpu_model')}, {hw.get('usable_cpus')} of "
+                     f"{hw.get('cpu_count')} CPUs usable, {hw.get('memory_gib')} GiB, "
+                     f"{hw.get('platform')}"),
+        ("versions", ", ".join(f"{k} {v}" for k, v in m.versions.items())),
+        ("agents", lb.agents_note or "–"),
+    ]
+
+
+def table3_data(lb: Leaderboard) -> list[tuple[str, str, dict[str, str], dict[str, str]]]:
+    """Rows (policy, label, ours: metric -> cell, paper: metric -> value) for table3."""
+    rows = []
+    order = [*[p for p in PAPER_LABELS if p in lb.policies],
+             *[p for p in lb.policies if p not in PAPER_LABELS]]
+    for policy in order:
+        agg = None
+        for r in lb.results:
+            if r.policy == policy and TABLE3_SCENARIO in r.per_scenario:
+                agg = r.per_scenario[TABLE3_SCENARIO]
+                break
+        if agg is None:
+            continue
+        ours = {m: tables.cell(agg, m) for m in (*TABLE3_METRICS, "success")}
+        paper = {m: f"{tables.scaled(m, PAPER_TABLE3[policy][m]):.{PAPER_DIGITS[m]}f}"
+                 for m in TABLE3_METRICS} if policy in PAPER_TABLE3 else {}
+        rows.append((policy, PAPER_LABELS.get(policy, policy), ours, paper))
+    return rows
+
+
+# ----- Markdown -------------------------------------------------------------------------
+def _md_table(headers: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    out = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return out
+
+
+def _md_results(results: Sequence[ResultsFile], aggs: Sequence, summary: bool = False
+                ) -> list[str]:
+    best = {c: tables.best_cells(aggs, c, summary) for c in tables.COLUMNS}
+    rows = []
+    for i, (r, agg) in enumerate(zip(results, aggs)):
+        cells = [f"**{tables.cell(agg, c)}**" if i in best[c] else tables.cell(agg, c)
+                 for c in tables.COLUMNS]
+        rows.append([r.policy, str(agg.episodes), *cells])
+    return _md_table(["policy", "episodes", *map(tables.header, tables.COLUMNS)], rows)
+
+
+def render_markdown(lb: Leaderboard) -> str:
+    lines = ["# sur-gym leaderboard", "", protocol_text(lb), "",
+             "Cells: IQM [95 % CI] (success: rate [95 % Wilson CI]; collisions: mean, the "
+             "collision rate); bold: best in column. "
+             "Figures are in `leaderboard.html`.", ""]
+    notes = findings(lb)
+    if notes:
+        lines += ["## Findings", "", *[f"- {n}" for n in notes], ""]
+    t3 = table3_data(lb)
+    if t3:
+        lines += ["## Table 3 (`table3`): ours beside the paper", "",
+                  "Paper: real pool, one run per method. Ours: simulation, IQM [95 % CI] "
+                  "over the successful episodes.", ""]
+        headers = ["method"]
+        for m in TABLE3_METRICS:
+            headers += [f"{tables.header(m)} ours", "paper"]
+        headers.append("Success (%) ours")
+        rows = []
+        for _, label, ours, paper in t3:
+            row = [label]
+            for m in TABLE3_METRICS:
+                row += [ours[m], paper.get(m, "–")]
+            rows.append([*row, ours["success"]])
+        lines += _md_table(headers, rows) + [""]
+    for suite, names in lb.suites.items():
+        results = suite_results(lb, suite)
+        if not results:
+            continue
+        lines += [f"## Suite `{suite}`", "", "All scenarios (stratified by scenario):", ""]
+        lines += _md_results(results, [r.aggregate for r in results], summary=True) + [""]
+        for name in names:
+            have = [r for r in results if name in r.per_scenario]
+            lines += [f"### `{name}`", ""]
+            lines += _md_results(have, [r.per_scenario[name] for r in have]) + [""]
+    lines += ["## Provenance", ""]
+    lines += _md_table(["", ""], [[k, v] for k, v in provenance_rows(lb)]) + [""]
+    return "\n".join(lines)
+
+
+# ----- HTML -----------------------------------------------------------------------------
+CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:1.5em auto;
+max-width:1400px;padding:0 1em;color:#222;line-height:1.35}
+h1{font-size:1.6em}h2{font-size:1.3em;margin-top:1.6em;border-bottom:1px solid #ccc}
+h3{font-size:1.05em;margin-top:1.2em}
+table{border-collapse:collapse;margin:.5em 0 1em;font-size:.86em}
+th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right;white-space:nowrap}
+th{background:#f0f3f7}td:first-child,th:first-child{text-align:left}
+td.best{font-weight:bold;background:#eef8ee}td.paper{background:#fbf6e9}
+.ci{color:#666;font-size:.82em;display:block}.agent{font-style:italic}
+figure{margin:.5em 0 1.2em}figure img{max-width:100%;height:auto;border:1px solid #ddd}
+figcaption{font-size:.85em;color:#555}.note{color:#555;font-size:.9em}
+"""
+
+IMAGE_CHECK_JS = """
+window.addEventListener("load", function () {
+  var imgs = document.images, ok = 0;
+  for (var i = 0; i < imgs.length; i++) {
+    if (imgs[i].complete && imgs[i].naturalWidth > 0) { ok++; }
+    else { console.error("image failed to load: " + (imgs[i].alt || i)); }
+  }
+  document.body.setAttribute("data-images-loaded", ok + "/" + imgs.length);
+});
+"""
+
+CSP = ("default-src 'none'; img-src data:; style-src 'unsafe-inline'; "
+       "script-src 'unsafe-inline'")
+
+
+def _e(text: object) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def _slug(text: str) -> str:
+    return "".join(ch if ch.isalnum() else "-" for ch in text).strip("-").lower()
+
+
+def _html_cell(agg, name: str, best: bool) -> str:
+    point, ci = tables.cell_parts(agg, name)
+    cls = ' class="best"' if best else ""
+    ci_html = f'<span class="ci">{_e(ci)}</span>' if ci else ""
+    return f"<td{cls}>{_e(point)}{ci_html}</td>"
+
+
+def _html_results(lb: Leaderboard, table_id: str, results: Sequence[ResultsFile],
+                  aggs: Sequence, summary: bool = False) -> str:
+    best = {c: tables.best_cells(aggs, c, summary) for c in tables.COLUMNS}
+    head = "".join(f"<th>{_e(tables.header(c))}</th>" for c in tables.COLUMNS)
+    rows = []
+    for i, (r, agg) in enumerate(zip(results, aggs)):
+        cls = ' class="agent"' if is_agent(lb, r.policy) else ""
+        cells = "".join(_html_cell(agg, c, i in best[c]) for c in tables.COLUMNS)
+        rows.append(f"<tr><td{cls}>{_e(r.policy)}</td><td>{agg.episodes}</td>{cells}</tr>")
+    return (f'<table class="results" id="{_e(table_id)}"><thead><tr><th>policy</th>'
+            f"<th>episodes</th>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>")
+
+
+def _img(png: bytes, alt: str, caption: str) -> str:
+    data = base64.b64encode(png).decode("ascii")
+    return (f'<figure><img src="data:image/png;base64,{data}" alt="{_e(alt)}">'
+            f"<figcaption>{_e(caption)}</figcaption></figure>")
+
+
+def _figures(lb: Leaderboard, results: Sequence[ResultsFile], scenario: str) -> str:
+    from sur_gym.scenarios import ScenarioError, load_scenario
+
+    trajs = {r.policy: t for r in results if (t := first_trajectory(r, scenario))}
+    scene_data = next((r.scenes[scenario] for r in results if scenario in r.scenes), None)
+    if not trajs or scene_data is None:
+        return '<p class="note">No trajectories recorded for this scenario.</p>'
+    try:
+        scene = load_scenario(scene_data)
+    except ScenarioError as e:
+        return f'<p class="note">Scene could not be drawn: {_e(e)}</p>'
+    colours = plots.colour_map(lb.policies)
+    seeds = sorted({t.seed for t in trajs.values()})
+    seed_txt = ", ".join(map(str, seeds))
+    traj_png = plots.png_bytes(plots.trajectory_figure(scene, trajs, colours,
+                                                       f"{scenario}: trajectories"))
+    err_png = plots.png_bytes(plots.error_figure(trajs, colours))
+    return (_img(traj_png, f"trajectories {scenario}",
+                 f"{scenario}: first episode (seed {seed_txt}) of every policy; reference "
+                 f"dashed green, target star, static obstacles red, moving orange "
+                 f"(track dotted).") +
+            _img(err_png, f"path error {scenario}",
+                 f"{scenario}: distance from the reference path over time (seed "
+                 f"{seed_txt}); below: when an obstacle is within the activation radius."))
+
+
+def _html_table3(lb: Leaderboard) -> str:
+    rows = table3_data(lb)
+    if not rows:
+        return ""
+    head = "".join(f'<th>{_e(tables.header(m))} ours</th><th class="paper">paper</th>'
+                   for m in TABLE3_METRICS)
+    body = []
+    for policy, label, ours, paper in rows:
+        cls = ' class="agent"' if is_agent(lb, policy) else ""
+        cells = "".join(f'<td>{_e(ours[m])}</td><td class="paper">{_e(paper.get(m, "–"))}'
+                        f"</td>" for m in TABLE3_METRICS)
+        body.append(f"<tr><td{cls}>{_e(label)}</td>{cells}<td>{_e(ours['success'])}</td></tr>")
+    return ('<h2 id="table3">Table 3 (<code>table3</code>): ours beside the paper</h2>'
+            '<p class="note">Paper: real pool, one run per method. Ours: simulation, '
+            "IQM [95 % CI] over the protocol's successful episodes.</p>"
+            f'<table class="results" id="table3-comparison"><thead><tr><th>method</th>{head}'
+            f"<th>Success (%) ours</th></tr></thead><tbody>{''.join(body)}</tbody></table>")
+
+
+def render_html(lb: Leaderboard, figures: bool = True) -> str:
+    parts = ["<h1>sur-gym leaderboard</h1>", f'<p class="note">{_e(protocol_text(lb))}</p>',
+             '<p class="note">Cells: IQM with its 95 % CI below it (success: rate with a 95 % '
+             "Wilson CI; collisions: mean, the collision rate); highlighted: best in column; "
+             "italic: learned agents.</p>"]
+    notes = findings(lb)
+    if notes:
+        parts.append("<h2>Findings</h2><ul>" + "".join(f"<li>{_e(n)}</li>" for n in notes) +
+                     "</ul>")
+    parts.append(_html_table3(lb))
+    for suite, names in lb.suites.items():
+        results = suite_results(lb, suite)
+        if not results:
+            continue
+        parts.append(f'<h2 id="suite-{_slug(suite)}">Suite <code>{_e(suite)}</code></h2>')
+        parts.append(_html_results(lb, f"table-{_slug(suite)}", results,
+                                   [r.aggregate for r in results], summary=True))
+        plotted = set(plotted_scenarios(lb, suite)) if figures else set()
+        for name in names:
+            have = [r for r in results if name in r.per_scenario]
+            parts.append(f"<h3>{_e(name)}</h3>")
+            parts.append(_html_results(lb, f"table-{_slug(suite)}-{_slug(name)}", have,
+                                       [r.per_scenario[name] for r in have]))
+            if name in plotted:
+                parts.append(_figures(lb, have, name))
+    prov = "".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>"
+                   for k, v in provenance_rows(lb))
+    parts.append(f'<h2>Provenance</h2><table id="provenance">{prov}</table>')
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f'<meta http-equiv="Content-Security-Policy" content="{CSP}">'
+            '<meta name="viewport" content="width=device-width, initial-scale=1">'
+            f"<title>sur-gym leaderboard</title><style>{CSS}</style></head><body>"
+            + "\n".join(parts) + f"<script>{IMAGE_CHECK_JS}</script></body></html>\n")
+
+
+def write_reports(lb: Leaderboard, out_dir: str | Path, figures: bool = True
+                  ) -> dict[str, Path]:
+    """Write ``leaderboard.json``, ``.md`` and ``.html`` into ``out_dir`` (atomically)."""
+    out = Path(out_dir)
+    paths = {name: out / name for name in REPORT_FILES}
+    write_results(paths["leaderboard.json"], lb)
+    atomic_write(paths["leaderboard.md"], render_markdown(lb))
+    atomic_write(paths["leaderboard.html"], render_html(lb, figures))
+    return paths

@@ -1,0 +1,94 @@
+"""The columns of every results table (console, Markdown, HTML), defined once.
+
+A cell shows the IQM and its 95 % bootstrap interval in the report unit of the metric
+(:data:`eval.metrics.METRIC_SPECS`: lengths in cm); counts and flags (``collisions``)
+show the mean (a rate) and its interval instead, since the IQM of 0/1 values hides any
+minority; the success rate is a percentage with its Wilson interval. ``best_cells`` marks
+the best IQM of a column (ties included) so that a table says plainly who wins.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from eval.metrics import METRIC_SPECS
+
+# Table 3 first (Length, Time, Max error), then safety, tracking and effort
+COLUMNS = ("success", "path_length_m", "time_s", "max_error_m", "collisions",
+           "min_clearance_m", "max_tracking_error_m", "control_effort", "chattering")
+DIGITS = {"cm": 1, "s": 1, "": 3}
+
+
+def header(name: str) -> str:
+    """Column title with its unit, e.g. ``Length (cm)``; success is ``Success (%)``."""
+    if name == "success":
+        return "Success (%)"
+    spec = METRIC_SPECS[name]
+    return f"{spec.label} ({spec.report_unit})" if spec.report_unit else spec.label
+
+
+def _num(v: float | None, digits: int) -> str:
+    return "–" if v is None or not math.isfinite(v) else f"{v:.{digits}f}"
+
+
+def scaled(name: str, value: float | None) -> float | None:
+    """``value`` of metric ``name`` in its report unit (success rate in %)."""
+    if value is None:
+        return None
+    return value * (100.0 if name == "success" else METRIC_SPECS[name].report_scale)
+
+
+def format_value(name: str, value: float | None) -> str:
+    digits = 0 if name == "success" else DIGITS.get(METRIC_SPECS[name].report_unit, 3)
+    return _num(scaled(name, value), digits)
+
+
+def headline(name: str) -> str:
+    """The statistic a table shows for metric ``name``: "iqm" for continuous metrics,
+    "mean" for counts and flags."""
+    return "iqm" if METRIC_SPECS[name].kind is float else "mean"
+
+
+def point_and_ci(agg, name: str) -> tuple[float | None, tuple[float | None, float | None]]:
+    """The headline value of metric ``name`` in an Aggregate and its 95 % interval."""
+    if name == "success":
+        return agg.success_rate, agg.success_ci95
+    summary = getattr(agg, name)
+    if headline(name) == "iqm":
+        return summary.iqm, summary.ci95
+    return summary.mean, summary.mean_ci95
+
+
+def cell_parts(agg, name: str) -> tuple[str, str]:
+    """(point value, "[lo, hi]") strings of one aggregate cell."""
+    point, (lo, hi) = point_and_ci(agg, name)
+    if point is None:
+        return "–", ""
+    ci = "" if lo is None else f"[{format_value(name, lo)}, {format_value(name, hi)}]"
+    return format_value(name, point), ci
+
+
+def cell(agg, name: str) -> str:
+    point, ci = cell_parts(agg, name)
+    return f"{point} {ci}".strip()
+
+
+def point(agg, name: str) -> float | None:
+    """The number a cell ranks by (its headline value)."""
+    return point_and_ci(agg, name)[0]
+
+
+def best_cells(aggs: Sequence, name: str, summary: bool = False) -> set[int]:
+    """Indices of ``aggs`` with the best point value in column ``name``. In a ``summary``
+    over several scenarios the metrics aggregated over successes are not ranked: each
+    policy's successes come from a different mix of scenarios."""
+    if summary and METRIC_SPECS[name].over == "success":
+        return set()
+    better = METRIC_SPECS[name].better
+    vals = [point(a, name) for a in aggs]
+    finite = [v for v in vals if v is not None and math.isfinite(v)]
+    if not finite or better not in ("higher", "lower") or len(aggs) < 2:
+        return set()
+    best = max(finite) if better == "higher" else min(finite)
+    return {i for i, v in enumerate(vals) if v is not None and abs(v - best) <= 1e-12}

@@ -1,0 +1,198 @@
+"""Metrics on synthetic trajectories, statistics and aggregation against known values."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+from test_eval_support import synthetic_trajectory
+
+from eval import stats
+from eval.aggregate import aggregate, metric_strata, per_scenario
+from eval.metrics import METRIC_NAMES, METRIC_SPECS, episode_metrics, error_series
+
+LINE = [(0.0, 0.0, -1.0), (10.0, 0.0, -1.0)]
+
+
+def straight(n=11, step=0.5, y=0.0):
+    return [(k * step, y, -1.0) for k in range(n)]
+
+
+# ----- per-episode metrics ---------------------------------------------------------------
+def test_metric_specs_cover_every_metric_once():
+    assert tuple(METRIC_SPECS) == METRIC_NAMES
+    m = episode_metrics(synthetic_trajectory(straight(), LINE))
+    assert set(m) == set(METRIC_NAMES)
+    for name, spec in METRIC_SPECS.items():
+        assert isinstance(m[name], spec.kind), name
+
+
+def test_straight_line_on_the_path():
+    traj = synthetic_trajectory(straight(11, 0.5), LINE, reached=True)
+    m = episode_metrics(traj)
+    assert m["path_length_m"] == pytest.approx(5.0)
+    assert m["time_s"] == pytest.approx(1.0)
+    assert m["max_error_m"] == pytest.approx(0.0, abs=1e-12)
+    assert m["rms_error_m"] == pytest.approx(0.0, abs=1e-12)
+    assert m["success"] and m["reached"] and m["collisions"] == 0
+    assert m["final_distance_m"] == pytest.approx(5.0)
+
+
+def test_known_maximum_deviation_and_rms():
+    pos = straight(11, 0.5)
+    pos[4] = (2.0, 0.3, -1.0)  # a 0.3 m sideways bump
+    pos[6] = (3.0, 0.0, -0.8)  # 0.2 m above
+    m = episode_metrics(synthetic_trajectory(pos, LINE))
+    assert m["max_error_m"] == pytest.approx(0.3)
+    assert m["rms_error_m"] == pytest.approx(math.sqrt((0.09 + 0.04) / 11))
+    # the detour is longer than 5 m: two legs of hypot(0.5, 0.3) and two of hypot(0.5, 0.2)
+    expected = 5.0 - 2.0 + 2 * math.hypot(0.5, 0.3) + 2 * math.hypot(0.5, 0.2)
+    assert m["path_length_m"] == pytest.approx(expected)
+
+
+def test_error_beyond_the_end_of_the_path_is_the_distance_to_the_end_point():
+    err = error_series(synthetic_trajectory([(12.0, 0.0, -1.0), (13.0, 0.0, -1.0)], LINE))
+    np.testing.assert_allclose(err, [2.0, 3.0])
+
+
+def test_tracking_error_counts_only_steps_without_an_active_obstacle():
+    pos = straight(11, 0.5)
+    pos[5] = (2.5, 0.4, -1.0)  # large deviation while avoiding
+    pos[8] = (4.0, 0.03, -1.0)  # small tracking error elsewhere
+    active = np.zeros(11, bool)
+    active[3:7] = True
+    m = episode_metrics(synthetic_trajectory(pos, LINE, active=active))
+    assert m["max_error_m"] == pytest.approx(0.4)
+    assert m["max_tracking_error_m"] == pytest.approx(0.03)
+    everywhere = episode_metrics(synthetic_trajectory(pos, LINE, active=np.ones(11, bool)))
+    assert math.isnan(everywhere["max_tracking_error_m"])
+
+
+def test_collisions_and_clearance():
+    clearance = np.linspace(0.5, -0.02, 11)
+    traj = synthetic_trajectory(straight(), LINE, clearance=clearance, collision_at=10,
+                                reached=True)
+    m = episode_metrics(traj)
+    assert m["collisions"] == 1
+    assert not m["success"]  # reached, but with a collision
+    assert m["min_clearance_m"] == pytest.approx(-0.02)
+    free = episode_metrics(synthetic_trajectory(straight(), LINE, clearance=clearance + 0.1))
+    assert free["collisions"] == 0 and free["min_clearance_m"] == pytest.approx(0.08)
+
+
+def test_control_effort_and_chattering():
+    const = np.full((10, 3), 0.5)
+    m = episode_metrics(synthetic_trajectory(straight(), LINE, commands=const))
+    assert m["control_effort"] == pytest.approx(0.25)
+    assert m["chattering"] == pytest.approx(0.0)
+    bang = np.zeros((10, 3))
+    bang[:, 1] = [1.0, -1.0] * 5  # yaw flips every step: |change| 2 on one of 3 channels
+    m = episode_metrics(synthetic_trajectory(straight(), LINE, commands=bang))
+    assert m["control_effort"] == pytest.approx(1.0 / 3.0)
+    assert m["chattering"] == pytest.approx(2.0 / 3.0)
+    clipped = episode_metrics(synthetic_trajectory(straight(), LINE,
+                                                   commands=np.full((10, 3), 3.0)))
+    assert clipped["control_effort"] == pytest.approx(1.0)  # commands saturate at +-1
+
+
+# ----- statistics ----------------------------------------------------------------------
+def test_iqm_known_values():
+    assert stats.iqm(np.arange(10.0)) == pytest.approx(4.5)  # mean of 2..7
+    assert stats.iqm(np.arange(100.0)) == pytest.approx(49.5)  # mean of 25..74
+    assert stats.iqm([1, 2, 3, 4, 5, 6, 7, 1000]) == pytest.approx(4.5)  # outlier trimmed
+    assert stats.iqm([3.0, np.nan, 3.0]) == 3.0
+    assert math.isnan(stats.iqm([]))
+    assert stats.mean([1.0, np.nan, 3.0]) == 2.0
+
+
+def test_wilson_interval_known_values():
+    lo, hi = stats.wilson_interval(8, 10)
+    assert (lo, hi) == pytest.approx((0.4902, 0.9433), abs=1e-4)
+    assert stats.wilson_interval(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert stats.wilson_interval(10, 10) == pytest.approx((0.7225, 1.0), abs=1e-4)
+    assert all(math.isnan(v) for v in stats.wilson_interval(0, 0))
+
+
+def test_bootstrap_agrees_with_scipy_on_one_sample():
+    x = np.random.default_rng(1).normal(10.0, 2.0, size=40)
+    for name, fn in (("mean", np.mean), ("iqm", lambda v, axis=-1: sps.trim_mean(v, 0.25,
+                                                                                 axis=axis))):
+        ours = stats.bootstrap_ci([x], name, n_resamples=20000)
+        ref = sps.bootstrap((x,), fn, method="percentile", n_resamples=20000,
+                            rng=np.random.default_rng(2)).confidence_interval
+        assert ours == pytest.approx((ref.low, ref.high), abs=0.06), name
+
+
+def test_bootstrap_mean_interval_matches_normal_theory():
+    x = np.random.default_rng(3).normal(0.0, 1.0, size=400)
+    lo, hi = stats.bootstrap_ci([x], "mean")
+    half = 1.96 * x.std(ddof=1) / math.sqrt(len(x))
+    assert lo == pytest.approx(x.mean() - half, abs=0.02)
+    assert hi == pytest.approx(x.mean() + half, abs=0.02)
+
+
+def test_bootstrap_edge_cases_and_determinism():
+    assert stats.bootstrap_ci([[2.0, 2.0, 2.0]]) == (2.0, 2.0)
+    assert all(math.isnan(v) for v in stats.bootstrap_ci([[1.0]]))
+    assert all(math.isnan(v) for v in stats.bootstrap_ci([[np.nan, np.nan]]))
+    x = np.random.default_rng(0).random(20)
+    assert stats.bootstrap_ci([x]) == stats.bootstrap_ci([x])
+
+
+def test_stratified_bootstrap_keeps_each_stratum():
+    # within-scenario spread is zero: resampling inside strata cannot move the statistic
+    strata = [np.full(5, 1.0), np.full(5, 3.0), np.array([10.0])]
+    lo, hi = stats.bootstrap_ci(strata, "mean")
+    assert lo == pytest.approx(hi) == pytest.approx(30.0 / 11.0)
+    # a one-value stratum keeps the pooled size: the point estimate lies inside the CI
+    rng = np.random.default_rng(4)
+    strata = [rng.normal(5, 1, 6), rng.normal(9, 1, 6), np.array([7.0])]
+    point = stats.iqm(np.concatenate(strata))
+    lo, hi = stats.bootstrap_ci(strata, "iqm")
+    assert lo <= point <= hi
+
+
+def test_difference_interval():
+    rng = np.random.default_rng(5)
+    a = rng.normal(0.0, 1.0, 50)
+    diff, lo, hi = stats.difference_ci([a], [a + 2.0], "mean")
+    assert diff == pytest.approx(2.0)
+    assert lo < 2.0 < hi and lo > 0.0
+    diff, lo, hi = stats.difference_ci([a], [rng.permutation(a)], "iqm")
+    assert diff == pytest.approx(0.0) and lo < 0.0 < hi
+
+
+# ----- aggregation ---------------------------------------------------------------------
+def _episode(scenario, seed, success, length, **extra):
+    row = {name: 0.0 for name, spec in METRIC_SPECS.items() if spec.kind is float}
+    row.update(scenario=scenario, seed=seed, seed_group=0, success=success, reached=success,
+               collisions=int(not success), path_length_m=length, **extra)
+    return row
+
+
+def test_aggregate_known_values():
+    eps = [_episode("a", k, k < 3, 1.0 + k) for k in range(4)]  # 3 of 4 succeed
+    eps += [_episode("b", k, True, 10.0) for k in range(2)]
+    agg = aggregate(eps)
+    assert agg.episodes == 6
+    assert agg.success_rate == pytest.approx(5 / 6)
+    assert agg.success_ci95 == pytest.approx(stats.wilson_interval(5, 6))
+    # path length over successful episodes only: 1, 2, 3 (a) and 10, 10 (b)
+    assert agg.path_length_m.n == 5
+    assert agg.path_length_m.mean == pytest.approx(26.0 / 5)
+    assert agg.path_length_m.iqm == pytest.approx(stats.iqm([1, 2, 3, 10, 10]))
+    assert agg.max_error_m.n == 5  # the Table 3 metrics: successful episodes only
+    assert agg.rms_error_m.n == 6  # every other metric: all episodes
+    assert agg.collisions.mean == pytest.approx(1 / 6)
+    assert [len(s) for s in metric_strata(eps, "path_length_m")] == [3, 2]
+    scen = per_scenario(eps)
+    assert list(scen) == ["a", "b"]
+    assert scen["a"].success_rate == pytest.approx(0.75)
+    assert scen["b"].path_length_m.ci95 == (10.0, 10.0)
+
+
+def test_aggregate_of_no_success_has_undefined_length():
+    agg = aggregate([_episode("a", k, False, 5.0) for k in range(3)])
+    assert agg.success_rate == 0.0
+    assert agg.path_length_m.n == 0 and agg.path_length_m.mean is None
+    assert agg.path_length_m.ci95 == (None, None)
