@@ -1,10 +1,10 @@
 """Copy the generated leaderboard into the README (so its table is never typed by hand).
 
 ``python -m eval.readme`` (the README's main-job command runs it after
-``sur-eval leaderboard``) replaces the text between ``<!-- leaderboard:start -->`` and ``<!-- leaderboard:end
--->`` in README.md with the Table 3 section and the ``paper`` suite table of
-``reports/leaderboard.md``, and writes the table3 trajectory figure embedded in
-``reports/leaderboard.html`` to ``reports/table3_trajectories.png``.
+``sur-eval leaderboard``) replaces the text between the ``leaderboard:start`` and
+``leaderboard:end`` HTML comments in README.md with the Table 3 section and the
+``paper`` suite table of ``reports/leaderboard.md``, and writes the table3 trajectory
+figure embedded in ``reports/leaderboard.html`` to ``reports/table3_trajectories.png``.
 """
 
 from __future__ import annotations
