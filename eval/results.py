@@ -199,7 +199,10 @@ def validation_lines(err: ValidationError) -> list[str]:
 
 
 def _dump(model: BaseModel) -> str:
-    return model.model_dump_json(by_alias=True, indent=1) + "\n"
+    # a results file is indented for people; a leaderboard (every policy on every suite,
+    # several MB) is compact
+    indent = None if isinstance(model, Leaderboard) else 1
+    return model.model_dump_json(by_alias=True, indent=indent) + "\n"
 
 
 def write_results(path: str | os.PathLike, results: ResultsFile | Leaderboard) -> Path:
