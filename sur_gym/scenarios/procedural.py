@@ -251,6 +251,23 @@ class _Footprint:
         return _seg_seg(self.a, self.b, other.a, other.b)
 
 
+def _clear_of_walls_and_placed(fp: _Footprint, lo, hi, open_water: bool,
+                               placed: list[_Footprint]) -> bool:
+    """The feasibility rule both generators share: a parked footprint keeps a passage
+    (PASSAGE_GAP_M) to the pool walls and to other parked ones, anything else 5 cm to
+    the walls and 0.1 m to other footprints."""
+    wall_gap = PASSAGE_GAP_M if (fp.parked and not open_water) else 0.05
+    x0, y0, x1, y1 = fp.extent()
+    m = fp.radius + wall_gap
+    if x0 - m < lo[0] or y0 - m < lo[1] or x1 + m > hi[0] or y1 + m > hi[1]:
+        return False
+    for other in placed:
+        gap = PASSAGE_GAP_M if (fp.parked and other.parked) else 0.1
+        if fp.distance(other) - fp.radius - other.radius < gap:
+            return False
+    return True
+
+
 @dataclasses.dataclass
 class _Item:
     """An obstacle to place: drawn parameters and its half-width along the path."""
@@ -397,24 +414,14 @@ class _Layout:
                 return False
         return True
 
-    def _inside_walls(self, fp: _Footprint, gap: float) -> bool:
-        x0, y0, x1, y1 = fp.extent()
-        m = fp.radius + gap
-        lo, hi = self.lo, self.hi
-        return x0 - m >= lo[0] and y0 - m >= lo[1] and x1 + m <= hi[0] and y1 + m <= hi[1]
-
     def _accept(self, fps: list[_Footprint]) -> bool:
         """Whether the footprints of one new obstacle fit with the placed ones."""
         for fp in fps:
             if not self._clear_of_ends(fp):
                 return False
-            wall_gap = PASSAGE_GAP_M if (fp.parked and not self.open_water) else 0.05
-            if not self._inside_walls(fp, wall_gap):
+            if not _clear_of_walls_and_placed(fp, self.lo, self.hi, self.open_water,
+                                              self.footprints):
                 return False
-            for other in self.footprints:
-                gap = PASSAGE_GAP_M if (fp.parked and other.parked) else 0.1
-                if fp.distance(other) - fp.radius - other.radius < gap:
-                    return False
         return True
 
     # ----- obstacles --------------------------------------------------------------------
@@ -872,16 +879,8 @@ class _MultiLayout:
         zone = _Footprint.point(np.array([*self.centre, 0.0]), 0.0, parked=False)
         if fp.distance(zone) - fp.radius < MULTI_CONFLICT_RADIUS_M:
             return False
-        wall_gap = PASSAGE_GAP_M if (fp.parked and not self.open_water) else 0.05
-        x0, y0, x1, y1 = fp.extent()
-        m = fp.radius + wall_gap
-        if x0 - m < self.lo[0] or y0 - m < self.lo[1] or x1 + m > self.hi[0] or y1 + m > self.hi[1]:
-            return False
-        for other in self.footprints:
-            gap = PASSAGE_GAP_M if (fp.parked and other.parked) else 0.1
-            if fp.distance(other) - fp.radius - other.radius < gap:
-                return False
-        return True
+        return _clear_of_walls_and_placed(fp, self.lo, self.hi, self.open_water,
+                                          self.footprints)
 
     def _path_point(self, k: int, lo_margin: float) -> tuple[np.ndarray, np.ndarray] | None:
         """A random point of path ``k`` at least ``lo_margin`` from its ends and outside
