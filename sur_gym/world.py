@@ -465,6 +465,64 @@ class World:
         self._scene_cache[key] = (scenario, packed)
         return packed
 
+    def _templates(self, scenario, packed: dict) -> list[tuple]:
+        """Per robot of the scene: the float-table, state and int-table rows every fresh
+        episode of it starts from (built once per scenario object)."""
+        if "templates" not in packed:
+            out = []
+            n_rows = len(packed["obst"])
+            for wps, _, start, heading in packed["robots"]:
+                table = np.zeros(TABLE_SIZE)
+                table[T_COEF:T_DIST_PAR] = self._nominal_coef
+                table[T_DIST_PAR:T_DIST_STATE] = packed["dist_par"]
+                table[T_DIST_STATE:T_TARGET] = packed["dist_state"]
+                table[T_TARGET:T_TARGET + 3] = wps[-1]
+                table[T_TARGET_RADIUS] = scenario.target_radius_m
+                table[T_ACTIVATION] = scenario.activation_radius_m
+                table[T_TIME_LIMIT] = scenario.time_limit_s
+                table[T_BOUNDS:TABLE_SIZE] = packed["bounds"]
+                state = np.zeros(dynamics.STATE_SIZE)
+                state[0:3] = start
+                dynamics.set_attitude(state, 0.0, 0.0, heading)
+                itab = np.array([n_rows, len(wps), 0, 0, 0], dtype=np.int64)
+                out.append((table, state, itab))
+            packed["templates"] = out
+        return packed["templates"]
+
+    def _place(self, idx: np.ndarray, scenario, j: int, rngs, group_start: np.ndarray,
+               group_end: np.ndarray) -> None:
+        """Robot ``j`` of ``scenario`` into slots ``idx`` (vectorised over slots), slot
+        ``idx[k]`` drawing its uncertainties and noise stream from ``rngs[k]``."""
+        packed = self._packed(scenario)
+        n_rows = len(packed["obst"])
+        self._grow("obst", max(1, n_rows))
+        wps, cum, _, _ = packed["robots"][j]
+        self._grow("wps", len(wps))
+        self._grow("cum", len(wps))
+        table, state, itab = self._templates(scenario, packed)[j]
+        self.table[idx] = table
+        self.state[idx] = state
+        self.itable[idx] = itab
+        self.groups[idx, 0] = group_start
+        self.groups[idx, 1] = group_end
+        self.obst[idx] = 0.0
+        self.obst[idx, :n_rows] = packed["obst"]
+        self.wps[idx] = 0.0
+        self.wps[idx, : len(wps)] = wps
+        self.cum[idx] = 0.0
+        self.cum[idx, : len(wps)] = cum
+        self.robot_index[idx] = j
+        drag_scale, added_scale, g_q_max, g_r_max = packed["uncertain"]
+        uncertain = bool(drag_scale or added_scale or g_q_max or g_r_max)
+        for k, i in enumerate(idx.tolist()):
+            u = rngs[k].uniform(-1.0, 1.0, size=4)  # drag, added mass, g_q, g_r: always
+            self.streams[i] = seed_stream(rngs[k])
+            if uncertain:
+                self.coef[i] = dynamics.coefficients(self.params, 1.0 + drag_scale * u[0],
+                                                     1.0 + added_scale * u[1],
+                                                     g_q_max * u[2], g_r_max * u[3])
+            self.scenarios[i] = scenario
+
     def load(self, indices: Sequence[int], scenario, rng: np.random.Generator,
              observe: bool = True):
         """Place ``scenario.robots[j]`` as robot ``indices[j]`` (contiguous indices form
@@ -477,50 +535,9 @@ class World:
                              f"{len(indices)} slots given")
         if indices != list(range(indices[0], indices[0] + len(indices))):
             raise ValueError("robots of one scene must occupy contiguous indices")
-        packed = self._packed(scenario)
-        n_rows = len(packed["obst"])
-        self._grow("obst", max(1, n_rows))
-        max_wp = max(len(r[0]) for r in packed["robots"])
-        self._grow("wps", max_wp)
-        self._grow("cum", max_wp)
-        drag_scale, added_scale, g_q_max, g_r_max = packed["uncertain"]
         first, last = indices[0], indices[-1] + 1
         for j, i in enumerate(indices):
-            wps, cum, start, heading = packed["robots"][j]
-            u = rng.uniform(-1.0, 1.0, size=4)  # drag, added mass, g_q, g_r
-            if drag_scale or added_scale or g_q_max or g_r_max:
-                self.coef[i] = dynamics.coefficients(self.params, 1.0 + drag_scale * u[0],
-                                                     1.0 + added_scale * u[1],
-                                                     g_q_max * u[2], g_r_max * u[3])
-            else:
-                self.coef[i] = self._nominal_coef
-            self.streams[i] = seed_stream(rng)
-            self.dist_par[i] = packed["dist_par"]
-            self.dist_state[i] = packed["dist_state"]
-            self.obst[i, :n_rows] = packed["obst"]
-            self.obst[i, n_rows:] = 0.0
-            self.n_obs[i] = n_rows
-            self.bounds[i] = packed["bounds"]
-            self.wps[i, : len(wps)] = wps
-            self.wps[i, len(wps):] = 0.0
-            self.cum[i, : len(wps)] = cum
-            self.cum[i, len(wps):] = 0.0
-            self.n_wp[i] = len(wps)
-            self.seg[i] = 0
-            self.target[i] = wps[-1]
-            self.target_radius[i] = scenario.target_radius_m
-            self.activation_radius[i] = scenario.activation_radius_m
-            self.time_limit[i] = scenario.time_limit_s
-            self.state[i] = 0.0
-            self.state[i, 0:3] = start
-            dynamics.set_attitude(self.state[i], 0.0, 0.0, heading)
-            self.sensor_next[i] = 0.0
-            self.groups[i] = (first, last)
-            self.t[i] = 0.0
-            self.prev_action[i] = 0.0
-            self.s_along[i] = 0.0
-            self.scenarios[i] = scenario
-            self.robot_index[i] = j
+            self._place(np.array([i]), scenario, j, [rng], first, last)
         if observe:
             mask = np.zeros(self.n, dtype=np.bool_)
             mask[first:last] = True
@@ -534,53 +551,8 @@ class World:
         if len(scenario.robots) != 1:
             raise ValueError("load_singles needs a one-robot scenario")
         idx = np.asarray(indices, dtype=np.int64)
-        if len(idx) == 0:
-            return
-        packed = self._packed(scenario)
-        n_rows = len(packed["obst"])
-        self._grow("obst", max(1, n_rows))
-        wps, cum, start, heading = packed["robots"][0]
-        self._grow("wps", len(wps))
-        self._grow("cum", len(wps))
-        template = packed.get("template")
-        if template is None:  # the rows every fresh robot of this scene starts from
-            table = np.zeros(TABLE_SIZE)
-            table[T_COEF:T_DIST_PAR] = self._nominal_coef
-            table[T_DIST_PAR:T_DIST_STATE] = packed["dist_par"]
-            table[T_DIST_STATE:T_TARGET] = packed["dist_state"]
-            table[T_TARGET:T_TARGET + 3] = wps[-1]
-            table[T_TARGET_RADIUS] = scenario.target_radius_m
-            table[T_ACTIVATION] = scenario.activation_radius_m
-            table[T_TIME_LIMIT] = scenario.time_limit_s
-            table[T_BOUNDS:TABLE_SIZE] = packed["bounds"]
-            state = np.zeros(dynamics.STATE_SIZE)
-            state[0:3] = start
-            dynamics.set_attitude(state, 0.0, 0.0, heading)
-            itab = np.array([n_rows, len(wps), 0, 0, 0], dtype=np.int64)
-            template = packed["template"] = (table, state, itab)
-        table, state, itab = template
-        self.table[idx] = table
-        self.state[idx] = state
-        self.itable[idx] = itab
-        self.groups[idx, 0] = idx
-        self.groups[idx, 1] = idx + 1
-        self.obst[idx] = 0.0
-        self.obst[idx, :n_rows] = packed["obst"]
-        self.wps[idx] = 0.0
-        self.wps[idx, : len(wps)] = wps
-        self.cum[idx] = 0.0
-        self.cum[idx, : len(wps)] = cum
-        drag_scale, added_scale, g_q_max, g_r_max = packed["uncertain"]
-        uncertain = bool(drag_scale or added_scale or g_q_max or g_r_max)
-        for k, i in enumerate(idx.tolist()):
-            u = rngs[k].uniform(-1.0, 1.0, size=4)  # drawn always, as in load()
-            self.streams[i] = seed_stream(rngs[k])
-            if uncertain:
-                self.coef[i] = dynamics.coefficients(self.params, 1.0 + drag_scale * u[0],
-                                                     1.0 + added_scale * u[1],
-                                                     g_q_max * u[2], g_r_max * u[3])
-            self.scenarios[i] = scenario
-        self.robot_index[idx] = 0
+        if len(idx):
+            self._place(idx, scenario, 0, rngs, idx, idx + 1)
 
     def observe_new(self, mask: np.ndarray):
         """First observation of freshly loaded robots (no dynamics, no reward; the first
