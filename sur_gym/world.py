@@ -52,6 +52,16 @@ def observation_layout(n_beams: int = 1) -> dict[str, slice]:
 
 
 OBS_BASE_SIZE = sum(size for _, size in _OBS_FIELDS)
+# start indices the kernel writes at, derived from the layout (never typed by hand)
+_LAYOUT = observation_layout(1)
+O_VEL = _LAYOUT["velocity_body_mps"].start
+O_ATT = _LAYOUT["attitude"].start
+O_DEPTH = _LAYOUT["depth_m"].start
+O_VECTORS = _LAYOUT["cross_track_body_m"].start  # then lookahead, tangent, target
+O_PROGRESS = _LAYOUT["progress"].start
+O_PREV_ACTION = _LAYOUT["previous_action"].start
+assert [_LAYOUT[k].start for k in ("lookahead_body_m", "path_tangent_body", "target_body_m")] \
+    == [O_VECTORS + 3, O_VECTORS + 6, O_VECTORS + 9]
 
 # ----- reward terms (weights are env arguments, the terms sum to the reward) ------------
 REWARD_TERMS = ("progress", "path_error", "time", "effort", "smoothness", "proximity",
@@ -204,12 +214,12 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
         # observation (body-frame vectors are R^T times world vectors)
         o = obs[i]
         for j in range(6):
-            o[j] = state[i, 6 + j]
-        o[6] = state[i, 3]
-        o[7] = state[i, 4]
-        o[8] = math.sin(state[i, 5])
-        o[9] = math.cos(state[i, 5])
-        o[10] = -pz
+            o[O_VEL + j] = state[i, 6 + j]  # velocity, then angular velocity
+        o[O_ATT] = state[i, 3]
+        o[O_ATT + 1] = state[i, 4]
+        o[O_ATT + 2] = math.sin(state[i, 5])
+        o[O_ATT + 3] = math.cos(state[i, 5])
+        o[O_DEPTH] = -pz
         vecs = ((proj[0] - px, proj[1] - py, proj[2] - pz),
                 (ahead[0] - px, ahead[1] - py, ahead[2] - pz),
                 (proj[3], proj[4], proj[5]),
@@ -217,9 +227,9 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
         for v in range(4):
             wx, wy, wz = vecs[v]
             for j in range(3):
-                o[11 + 3 * v + j] = rot[j] * wx + rot[3 + j] * wy + rot[6 + j] * wz
+                o[O_VECTORS + 3 * v + j] = rot[j] * wx + rot[3 + j] * wy + rot[6 + j] * wz
         total = cum[i, n_wp_i - 1]
-        o[23] = s_new / total if total > 0 else 1.0
+        o[O_PROGRESS] = s_new / total if total > 0 else 1.0
         for b in range(n_beams):
             o[base + b] = sensor_hold[i, b] / r_max
         # metrics
@@ -266,7 +276,8 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
             for j in range(terms.shape[1]):
                 terms[i, j] = 0.0
             m[M_REWARD] = 0.0
-        o[24], o[25], o[26] = row[T_PREV_ACTION + 0], row[T_PREV_ACTION + 1], row[T_PREV_ACTION + 2]
+        for j in range(3):
+            o[O_PREV_ACTION + j] = row[T_PREV_ACTION + j]
 
 
 
