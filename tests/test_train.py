@@ -143,3 +143,43 @@ def test_tightened_layouts_are_valid_and_near_the_surface():
     again = LayoutPool({"easy": 1.0}, 6, seed=1, tight_fraction=1.0)
     assert [s.to_dict() for s in pool.pools[0]] == [s.to_dict() for s in again.pools[0]]
     assert all(s.name.endswith("+tight") for s in pool.pools[0])
+
+
+def test_frame_stacked_agent_sees_what_vecframestack_gave_it_in_training(tmp_path):
+    """The exported policy's own history must equal SB3's VecFrameStack over the same
+    normalised observations, across an autoreset, or the agent acts on inputs it never saw."""
+    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
+
+    from train.vec_env import SURVecEnv
+
+    path = tmp_path / "ppo.yml"
+    path.write_text(SMALL.replace("HYPER", PPO_HYPER).replace(
+        "n_envs: 4", "n_envs: 4\n  frame_stack: 3"))
+    run = tmp_path / "runs" / "ppo" / "seed0"
+    assert train_main(["--algo", "ppo", "--hyperparams", str(path), "--out",
+                       str(tmp_path / "runs"), "--timesteps", "128", "--eval-freq", "128",
+                       "--no-progress"]) == 0
+    policy = load_agent_dir(run / "export")
+    assert policy.frame_stack == 3 and json.loads(
+        (run / "export" / "card.json").read_text())["obs_dim"] == 3 * policy.obs_dim
+    base = VecNormalize(SURVecEnv(2, scenario="table3"), training=False, norm_reward=False)
+    base.obs_rms.mean, base.obs_rms.var = policy.obs_mean, policy.obs_std**2 - 1e-8
+    stacked = VecFrameStack(base, 3)
+    stacked.seed(0)
+    want = stacked.reset()
+    raw = base.get_original_obs()
+    policy.reset(raw)
+    seen = []
+    original = policy.sb3_policy.predict
+    policy.sb3_policy.predict = lambda x, deterministic: (seen.append(x.copy()) or
+                                                          original(x, deterministic))
+    ended = False
+    for _ in range(700):  # table3 times out at 60 s: one autoreset on the way
+        actions = policy.act(raw)
+        np.testing.assert_allclose(seen[-1], want, rtol=1e-5, atol=1e-5)
+        want, _, dones, _ = stacked.step(actions)
+        raw = base.get_original_obs()
+        if dones.any():
+            ended = True
+            policy.reset(raw, mask=dones)
+    assert ended

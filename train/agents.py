@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from baselines.base import Policy
+from sur_gym.world import observation_layout
 
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 SHIPPED = {"ppo": "ppo-v0", "sac": "sac-v0"}
@@ -38,21 +39,54 @@ def _sha256(path: Path) -> str:
 
 
 class SB3Policy(Policy):
-    """Deterministic actions of a trained SB3 policy, with its observation normalisation."""
+    """Deterministic actions of a trained SB3 policy, with its observation normalisation.
+
+    With ``frame_stack`` k > 1 the network sees the last k normalised observations, newest
+    last, as SB3's ``VecFrameStack`` gave them in training: ``reset`` clears a robot's
+    history to zeros, so its first observation is preceded by k - 1 zero frames."""
 
     def __init__(self, sb3_policy, obs_mean: np.ndarray | None, obs_var: np.ndarray | None,
                  clip_obs: float = 10.0, epsilon: float = 1e-8, name: str = "agent",
-                 version: str = "0", n_beams: int = 1):
+                 version: str = "0", n_beams: int = 1, frame_stack: int = 1):
         super().__init__(n_beams)
         self.name, self.version = name, version
         self.sb3_policy = sb3_policy
         self.obs_mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
         self.obs_std = None if obs_var is None else np.sqrt(np.asarray(obs_var) + epsilon)
         self.clip_obs = float(clip_obs)
+        self.frame_stack = int(frame_stack)
+        if self.frame_stack < 1:
+            raise AgentLoadError(f"{name}: frame_stack must be >= 1, got {frame_stack}")
         expected = int(np.prod(sb3_policy.observation_space.shape))
-        if expected != self.obs_dim:
-            raise AgentLoadError(f"{name}: the model expects observations of size {expected}, "
-                                 f"SUR-Obstacles-v0 with {n_beams} beam(s) gives {self.obs_dim}")
+        if expected != self.obs_dim * self.frame_stack:
+            raise AgentLoadError(
+                f"{name}: the model expects observations of size {expected}, SUR-Obstacles-v0 "
+                f"with {n_beams} beam(s) and a stack of {self.frame_stack} frame(s) gives "
+                f"{self.obs_dim * self.frame_stack}")
+        self._history = np.zeros((0, self.frame_stack, self.obs_dim), dtype=np.float32)
+        self._fresh = np.zeros(0, dtype=bool)  # the reset observation is already stacked
+
+    def reset(self, obs, infos=None, scenarios=None, mask=None) -> None:
+        obs = self.check_obs(obs)
+        n = len(obs)
+        if self._history.shape[0] != n:
+            self._history = np.zeros((n, self.frame_stack, self.obs_dim), dtype=np.float32)
+            self._fresh = np.zeros(n, dtype=bool)
+        mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+        self._history[mask] = 0.0
+        self._history[mask, -1] = self.normalise(obs[mask])
+        self._fresh[mask] = True
+
+    def _stacked(self, normalised: np.ndarray) -> np.ndarray:
+        n = len(normalised)
+        if self._history.shape[0] != n:  # act() without reset(): every robot starts now
+            self._history = np.zeros((n, self.frame_stack, self.obs_dim), dtype=np.float32)
+            self._fresh = np.zeros(n, dtype=bool)
+        old = ~self._fresh
+        self._history[old] = np.roll(self._history[old], -1, axis=1)
+        self._history[:, -1] = normalised
+        self._fresh[:] = False
+        return self._history.reshape(n, -1)
 
     def normalise(self, obs: np.ndarray) -> np.ndarray:
         if self.obs_mean is None:
@@ -62,7 +96,10 @@ class SB3Policy(Policy):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = self.check_obs(obs)
-        actions, _ = self.sb3_policy.predict(self.normalise(obs), deterministic=True)
+        net_input = self.normalise(obs)
+        if self.frame_stack > 1:
+            net_input = self._stacked(net_input)
+        actions, _ = self.sb3_policy.predict(net_input, deterministic=True)
         return np.clip(np.asarray(actions, dtype=np.float64).reshape(len(obs), 3), -1.0, 1.0)
 
 
@@ -153,7 +190,8 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
     var = norm["var"] if norm["var"].size else None
     return SB3Policy(policy, mean, var, float(norm["clip_obs"]), float(norm["epsilon"]),
                      name=name or card.get("name", path.name),
-                     version=str(card.get("version", "0")))
+                     version=str(card.get("version", "0")),
+                     frame_stack=int(card.get("frame_stack", 1)))
 
 
 def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
@@ -193,7 +231,10 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
                 vn = pickle.load(f)  # trusted with the model
             mean, var, clip, eps = vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs, vn.epsilon
             break
-    return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem)
+    # a stacked model's input is a whole number of single observations
+    frames = max(1, int(np.prod(model.observation_space.shape)) // observation_layout(1)[
+        "sensor_range"].stop)
+    return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames)
 
 
 def shipped_agents() -> list[str]:

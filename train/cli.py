@@ -58,7 +58,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     _configure_threads(torch_threads)
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
-    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+    from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
 
     import sur_gym  # noqa: F401
     from train.agents import export_agent
@@ -73,7 +73,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     run_dir.mkdir(parents=True, exist_ok=True)
     source = LayoutPool(cfg.distribution.levels, cfg.distribution.pool_size, seed,
                         cfg.distribution.tight_fraction)
-    env = VecMonitor(SURVecEnv(n_envs, scenario=source))
+    env = VecMonitor(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs))
     eval_env = VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO))
     cls = {"ppo": PPO, "sac": SAC}[algo]
     checkpoint = _latest_checkpoint(run_dir) if resume else None
@@ -81,21 +81,28 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
         print(f"[{algo} seed {seed}] nothing to resume in {run_dir}, starting fresh",
               file=sys.stderr)
     if checkpoint is not None:
-        model_file, done_steps = checkpoint
+        done_steps = checkpoint[1]
         stats = run_dir / "checkpoints" / f"model_vecnormalize_{done_steps}_steps.pkl"
         env = VecNormalize.load(str(stats), env)
-        model = cls.load(model_file, env=env, device="cpu",
+    else:
+        done_steps = 0
+        env = VecNormalize(env, **cfg.normalize.model_dump())
+    normalized = env
+    if cfg.frame_stack > 1:  # stacked after normalisation, as RL Zoo does
+        env = VecFrameStack(env, cfg.frame_stack)
+    if checkpoint is not None:
+        model = cls.load(checkpoint[0], env=env, device="cpu",
                          tensorboard_log=str(run_dir / "tb"))
         buffer = run_dir / "checkpoints" / f"model_replay_buffer_{done_steps}_steps.pkl"
         if algo == "sac" and buffer.is_file():
             model.load_replay_buffer(buffer)
     else:
-        done_steps = 0
-        env = VecNormalize(env, **cfg.normalize.model_dump())
         model = cls(cfg.policy, env, seed=seed, verbose=0, device="cpu",
                     tensorboard_log=str(run_dir / "tb"), **cfg.hyperparams)
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                             clip_obs=cfg.normalize.clip_obs)
+    if cfg.frame_stack > 1:
+        eval_env = VecFrameStack(eval_env, cfg.frame_stack)
     callbacks = CallbackList([
         CheckpointCallback(save_freq=max(checkpoint_freq // n_envs, 1),
                            save_path=str(run_dir / "checkpoints"), name_prefix="model",
@@ -111,7 +118,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
                 tb_log_name="run")
     wall = time.time() - started
     model.save(run_dir / "final_model.zip")
-    env.save(str(run_dir / "vecnormalize.pkl"))
+    normalized.save(str(run_dir / "vecnormalize.pkl"))
     summary = {
         "algo": algo, "seed": seed, "timesteps": int(model.num_timesteps),
         "resumed_from_steps": done_steps, "wall_time_s": round(wall, 1), "n_envs": n_envs,
@@ -120,10 +127,10 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
         "held_out_eval": {"scenario": EVAL_SCENARIO, "seed": EVAL_SEED,
                           "episodes": EVAL_EPISODES},
     }
-    export_agent(model, env, run_dir / "export", {
+    export_agent(model, normalized, run_dir / "export", {
         "name": algo, "version": "0", "seed": seed, "timesteps": int(model.num_timesteps),
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
-        "hyperparams": cfg.model_dump()})
+        "frame_stack": cfg.frame_stack, "hyperparams": cfg.model_dump()})
     (run_dir / "run.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     env.close()
     eval_env.close()

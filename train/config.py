@@ -41,7 +41,13 @@ class TrainConfig(_Model):
     n_envs: int = Field(16, ge=1)
     n_timesteps: int = Field(ge=1)
     normalize: NormalizeSpec = NormalizeSpec()
+    # the policy sees this many consecutive (normalised) observations, newest last
+    # (SB3's VecFrameStack): a memory of the single range beam's recent readings
+    frame_stack: int = Field(1, ge=1, le=64)
     distribution: DistributionSpec = DistributionSpec()
+    # keyword arguments of the training env (e.g. reward shaping: safety_band_m); the
+    # env validates them. The held-out evaluation always uses the env's defaults.
+    env_kwargs: dict[str, Any] = {}
     hyperparams: dict[str, Any] = {}
 
 
