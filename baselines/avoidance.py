@@ -96,6 +96,9 @@ class SonarMemory:
         self.fresh = np.zeros(n, dtype=bool)
         self.level_echo_point = np.zeros((n, 3))
         self.beam_horiz = np.ones(n)
+        # readings at least this long are not stored (set by the controller: echoes that
+        # may come from an obstacle the robot is climbing over; inf = store everything)
+        self.suppress_from_m = np.full(n, np.inf)
 
     def reset(self, mask: np.ndarray) -> None:
         self.valid[mask] = False
@@ -144,7 +147,8 @@ class SonarMemory:
             horiz = np.hypot(beam_w[:, 0], beam_w[:, 1])
             reading = dec.ranges_m[:, b]
             echo = reading < max_r - 1e-3
-            use = echo & (reading < target_dist + cfg.beyond_target_m)
+            use = (echo & (reading < target_dist + cfg.beyond_target_m)
+                   & (reading < self.suppress_from_m))
             rel = self.pts - mount_w[:, None, :]
             dist = np.linalg.norm(rel, axis=2)
             cosang = np.einsum("nki,ni->nk", rel, beam_w) / np.maximum(dist, 1e-9)
@@ -165,7 +169,8 @@ class SonarMemory:
             lost = ((self.prev_range[:, b] < np.minimum(max_r - 1e-3,
                                                         target_dist + cfg.beyond_target_m))
                     & (~echo | (reading > self.prev_range[:, b] + cfg.lost_jump_m))
-                    & (np.abs(turn) > cfg.lost_turn_rad))
+                    & (np.abs(turn) > cfg.lost_turn_rad)
+                    & (self.prev_range[:, b] < self.suppress_from_m))
             if lost.any():
                 h = az - np.sign(turn) * (half + cfg.carve_margin_rad)
                 direction = np.stack([horiz * np.cos(h), horiz * np.sin(h), beam_w[:, 2]], 1)
@@ -192,6 +197,17 @@ class SonarMemory:
         """Drop the points of the robots in ``mask`` last confirmed at or after ``since``
         [n] (their own clock): the echoes of an obstacle found to be moving."""
         self.valid &= ~(mask[:, None] & (self.stamp >= since[:, None] - 1e-9))
+
+    def forget_ahead(self, mask: np.ndarray, max_dist_m: np.ndarray, half_angle_rad: float,
+                     ) -> None:
+        """Drop the points of the robots in ``mask`` that lie ahead of the last sensor
+        position, horizontally nearer than ``max_dist_m`` [n] and within
+        ``half_angle_rad`` of the last beam azimuth."""
+        rel = self.pts[..., :2] - self.mount_w[:, None, :2]
+        dist = np.hypot(rel[..., 0], rel[..., 1])
+        bearing = wrap(np.arctan2(rel[..., 1], rel[..., 0]) - self.prev_az[:, :1])
+        ahead = (dist < max_dist_m[:, None]) & (np.abs(bearing) < half_angle_rad)
+        self.valid &= ~(mask[:, None] & ahead)
 
     def relative(self, dec: Decoded) -> tuple[np.ndarray, np.ndarray]:
         """Robot -> point vectors [n, K, 3] (world axes) and the validity mask [n, K]."""

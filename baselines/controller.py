@@ -35,6 +35,7 @@ import numpy as np
 
 from baselines.avoidance import (
     CLEAR,
+    CRUISE,
     LOOK,
     YIELD,
     Encounter,
@@ -43,6 +44,7 @@ from baselines.avoidance import (
     SideChooser,
     SideConfig,
     SonarMemory,
+    nearest_point,
     tangent_deflection,
 )
 from baselines.base import Policy
@@ -56,6 +58,7 @@ from baselines.common import (
 )
 from baselines.guidance import aim_point, path_ahead
 from baselines.plane import PlaneModel
+from baselines.vertical import CHECK, PROBE, VerticalAvoidance, VerticalConfig
 from sur_gym.parameters import DEFAULT_PARAMS, SURParams
 from sur_gym.sensor import SensorConfig
 
@@ -88,6 +91,9 @@ class AvoidanceConfig:
     creep_speed_mps: float = 0.06  # speed while a moving obstacle is let pass
     look_speed_mps: float = 0.08  # speed while a new obstacle is watched
     hold_range_m: float = 0.8  # ... falling to zero as the watched echo comes this near
+    # look up at static obstacles and climb over low ones (baselines.vertical); None: never
+    vertical: VerticalConfig | None = None
+    min_depth_m: float = 0.29  # hull centre depth kept below the surface (hull 0.27 m)
 
 
 class GuidedController(Policy):
@@ -107,6 +113,8 @@ class GuidedController(Policy):
         self.memory = SonarMemory(self.geometry, avoidance.memory, dt_s)
         self.sides = SideChooser(avoidance.side, dt_s)
         self.encounter = Encounter(avoidance.encounter, dt_s)
+        self.vertical = (None if avoidance.vertical is None else VerticalAvoidance(
+            self.geometry, avoidance.vertical, avoidance.min_depth_m, dt_s))
         self.n = 0
         self.ilos = np.zeros((0, 3))
         self._corner_state(0)
@@ -129,6 +137,8 @@ class GuidedController(Policy):
         self.memory.reset(m)
         self.sides.reset(m)
         self.encounter.reset(m)
+        if self.vertical is not None:
+            self.vertical.reset(m)
         self.ilos[m] = 0.0
         self.corner_kept[m] = False
         self.a_dist[m] = 0.0
@@ -143,6 +153,8 @@ class GuidedController(Policy):
         self.memory.resize(n)
         self.sides.resize(n)
         self.encounter.resize(n)
+        if self.vertical is not None:
+            self.vertical.resize(n)
         self.ilos = np.zeros((n, 3))
         self._corner_state(n)
         self.a_dist = np.zeros((n, 3))
@@ -164,6 +176,8 @@ class GuidedController(Policy):
         if arr.shape[0] != self.n:
             self.reset(arr)  # first call without reset, or a new batch size
         dec = decode(self, arr, self.geometry["max_range"])
+        if self.vertical is not None:  # echoes that may come from below are not stored
+            self.memory.suppress_from_m = self.vertical.below_range(dec, self.memory.mount_w)
         self.memory.update(dec)
         return self.remember_surge(self._act(dec))
 
@@ -290,14 +304,23 @@ class GuidedController(Policy):
         self.sides.reset((mode == CLEAR) & (before != CLEAR))
         yielding = mode == YIELD
         holding = yielding | (mode == LOOK)
+        watch_dir = self.encounter.watch_dir
+        vmode = np.zeros(dec.n, dtype=int)
+        if self.vertical is not None:
+            _, nearest_m = nearest_point(rel, valid, av.vertical_band_m)
+            vmode = self.vertical.update(dec, self.memory, direction, mode == CRUISE,
+                                         nearest_m, av.r_s_m)
+            probing = (vmode == PROBE) | (vmode == CHECK)
+            holding = holding | probing
+            watch_dir = np.where(probing[:, None], self.vertical.probe_direction(), watch_dir)
         deflection = np.where(holding | (mode == CLEAR), 0.0,
                               np.where(side > 0, d_left, np.where(side < 0, -d_right, 0.0)))
         return {"course": course, "side": side, "deflection": deflection, "rel": rel,
                 "valid": valid, "d_left": d_left, "d_right": d_right, "mode": mode,
-                "creep": holding | (mode == CLEAR),
+                "vertical_mode": vmode, "creep": holding | (mode == CLEAR),
                 "creep_speed": self.creep_speed(dec, mode),
-                "watch_dir": np.where((holding | (mode == CLEAR))[:, None],
-                                      self.encounter.watch_dir, direction)}
+                "watch_dir": np.where((holding | (mode == CLEAR))[:, None], watch_dir,
+                                      direction)}
 
     def creep_speed(self, dec: Decoded, mode: np.ndarray) -> np.ndarray:
         """Speed (m/s) while letting a moving obstacle pass: ``creep_speed_mps``, tapering

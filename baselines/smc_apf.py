@@ -51,6 +51,7 @@ from baselines.guidance import (
     mix_commands,
     surface_guard,
 )
+from baselines.vertical import VerticalConfig
 from sur_gym.parameters import DEFAULT_PARAMS, SURParams
 from sur_gym.sensor import SensorConfig
 
@@ -112,7 +113,7 @@ class SMCAPFConfig:
     min_depth_m: float = 0.29  # hull centre depth kept below the surface (hull 0.27 m)
     surface_climb_gain: float = 5.0  # 1/m: climb share allowed per m of depth margin
     guidance: GuidanceConfig = GuidanceConfig()
-    avoidance: AvoidanceConfig = AvoidanceConfig()
+    avoidance: AvoidanceConfig = AvoidanceConfig(vertical=VerticalConfig())
 
 
 class SMCAPFPolicy(GuidedController):
@@ -154,6 +155,9 @@ class SMCAPFPolicy(GuidedController):
         active = (block["side"] != 0) & ~block["creep"]
         rep = apf_repulsion(rel_near, dist, cfg.apf_gain, av.r_s_m, cfg.apf_max)
         direction = unit(direction + np.where(active[:, None], rep, 0.0))
+        block["climb_speed"] = np.ones(dec.n)
+        if self.vertical is not None:  # over a low obstacle: climb to its clearance height
+            direction, block["climb_speed"] = self.vertical.climb(unit(direction), dec)
         direction = surface_guard(direction, dec.depth, cfg.min_depth_m, cfg.surface_climb_gain)
         block["nearest_m"] = dist
         return unit(direction), block, ahead
@@ -166,7 +170,7 @@ class SMCAPFPolicy(GuidedController):
         speed = corner_speed(ahead, cfg.cruise_speed_mps, g.fillet_radius_m,
                              cfg.corner_rate_radps, cfg.min_speed_mps)
         near = np.clip((block["nearest_m"] - av.r_a_m) / (av.r_s_m - av.r_a_m), 0.0, 1.0)
-        speed *= np.where(block["side"] != 0, 0.5 + 0.5 * near, 1.0)
+        speed *= np.where(block["side"] != 0, 0.5 + 0.5 * near, 1.0) * block["climb_speed"]
         speed = np.where(block["creep"], block["creep_speed"], speed)
         a_dist = self.disturbance_accel(dec)
         pm = self.plane

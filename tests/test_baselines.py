@@ -187,3 +187,43 @@ def test_policies_are_configurable_dataclasses():
     cfg = dataclasses.replace(SMCAPFConfig(), cruise_speed_mps=0.15)
     policy = baselines.make_policy("smc-apf", config=cfg)
     assert policy.cfg.cruise_speed_mps == 0.15
+
+
+def _straight_run(obstacle: dict) -> dict:
+    """One SMC-APF episode along a straight 1 m deep path over or past ``obstacle``;
+    the highest hull centre, the vertical modes used and the outcome."""
+    scenario = {
+        "schema": "sur-scenario/1", "name": "vertical_probe", "bounds": {"type": "open_water"},
+        "robots": [{"name": "sur0", "path_m": [[0.0, 0.0, -1.0], [6.0, 0.0, -1.0]]}],
+        "obstacles": [obstacle], "time_limit_s": 120.0,
+    }
+    env = gym.make(ENV_ID, scenario=scenario)
+    policy = baselines.make_policy("smc-apf")
+    obs, info = env.reset(seed=0)
+    policy.reset(obs[None], [info])
+    top_z, modes, done = -np.inf, set(), False
+    while not done:
+        obs, _, term, trunc, info = env.step(policy.act(obs[None])[0])
+        top_z = max(top_z, info["position"][2])
+        modes.add(int(policy.vertical.mode[0]))
+        done = term or trunc
+    return {"top_z": top_z, "modes": modes, "reached": info["reached"],
+            "collision": info["collision"]}
+
+
+def test_smc_apf_climbs_over_a_low_block_and_goes_round_a_tall_post():
+    """Paper Sect. 4.2.2: S1 is avoided in the vertical plane. A 1.2 m wide block whose top
+    is 0.1 m below the path (the hull would hit it) must be flown over, with the hull
+    bottom above the top; a post of the same width up to the surface cannot be, and the
+    look-up probe must send the robot round it (it never climbs over)."""
+    from baselines.vertical import OVER
+
+    block = _straight_run({"type": "cylinder", "name": "block", "center_m": [3.0, 0.0, -2.05],
+                           "radius_m": 0.6, "height_m": 1.9})  # top at z = -1.1
+    assert block["reached"] and not block["collision"]
+    assert OVER in block["modes"]
+    assert block["top_z"] - 0.27 > -1.1  # the hull bottom cleared the top
+    post = _straight_run({"type": "cylinder", "name": "post", "center_m": [3.0, 0.0, -1.5],
+                          "radius_m": 0.6, "height_m": 3.0})  # z -3.0 .. 0.0
+    assert post["reached"] and not post["collision"]
+    assert OVER not in post["modes"]

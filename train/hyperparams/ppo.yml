@@ -14,9 +14,6 @@ SUR-Obstacles-v0:
   n_timesteps: 4000000
   # memory of the single forward beam: the last 8 observations (0.8 s), newest last
   frame_stack: 8
-  # reward shaping in training only: the proximity penalty starts 0.2 m from a surface
-  # (the env default, 0.1 m, warns 0.4 s before contact at cruise speed)
-  env_kwargs: {safety_band_m: 0.2}
   hyperparams:
     n_steps: 256
     batch_size: 512
