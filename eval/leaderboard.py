@@ -9,6 +9,11 @@ A (policy, suite) is one job (a queue of its episodes through up to 128 sub-envs
 jobs of the leaderboard share one pool (longest first), then are assembled into one results file
 per (policy, suite) and into a :class:`eval.results.Leaderboard`, from which
 :mod:`eval.report` writes the Markdown, JSON and HTML files.
+
+Then the multi-robot section (:mod:`eval.multi_board`, the leaderboard's ``multi``):
+every baseline, the single-robot agents zero-shot and the shared-parameter multi-robot
+agents (``ppo-multi``, evaluated only there) on every robot of the multi-robot suites
+``multi-shipped`` and ``procedural-multi-medium``, with the same episode seeds.
 """
 
 from __future__ import annotations
@@ -21,7 +26,14 @@ from typing import Any
 from eval import meta, stats
 from eval.backends import execute
 from eval.evaluate import SEED_GROUP_STRIDE, JobResult, assemble, plan
-from eval.policies import agents_status, discover_baselines, load_policy, shipped_agents
+from eval.multi_board import MULTI_SUITES, multi_policies, run_multi
+from eval.policies import (
+    agents_status,
+    discover_baselines,
+    load_policy,
+    shipped_agents,
+    shipped_multi_agents,
+)
 from eval.results import LEADERBOARD_SCHEMA, Leaderboard
 from eval.suites import STANDARD_SUITES, load_suite
 
@@ -38,30 +50,58 @@ PROTOCOLS = {"reduced": Protocol("reduced", 2, 5), "full": Protocol("full", 5, 1
 
 
 def default_policies() -> tuple[list[str], list[str]]:
-    """(baselines, shipped agents) known in this checkout."""
+    """(baselines, shipped single-robot agents) known in this checkout."""
     return discover_baselines(), shipped_agents()
+
+
+def split_suites(suites: Sequence[str], multi_suites: Sequence[str] | None = None
+                 ) -> tuple[list[str], list[str]]:
+    """(single-robot suites, multi-robot suites) to run. ``multi_suites`` None: the
+    multi-robot suites named in ``suites``; if none is named, both of them when ``suites``
+    is the standard set (the default leaderboard), else none (``--suites`` narrowed it)."""
+    single = [s for s in suites if s not in MULTI_SUITES]
+    if multi_suites is None:
+        named = [s for s in suites if s in MULTI_SUITES]
+        if named:
+            multi_suites = named
+        elif tuple(suites) == tuple(STANDARD_SUITES):
+            multi_suites = list(MULTI_SUITES)
+        else:
+            multi_suites = []
+    return single, list(multi_suites)
 
 
 def run_leaderboard(protocol: Protocol, policies: Sequence[str] | None = None,
                     suites: Sequence[str] = STANDARD_SUITES, workers: int = 2,
                     backend: str = "process", address: str | None = None,
                     progress: bool = True, n_resamples: int = stats.N_RESAMPLES,
-                    settings: dict[str, Any] | None = None) -> Leaderboard:
-    """Evaluate ``policies`` (default: every baseline and shipped agent) on ``suites``."""
+                    settings: dict[str, Any] | None = None,
+                    multi_suites: Sequence[str] | None = None) -> Leaderboard:
+    """Evaluate ``policies`` (default: every baseline and shipped agent) on ``suites``,
+    then the multi-robot section on ``multi_suites`` (see :func:`split_suites`; it runs
+    in a local process pool whatever ``backend`` is)."""
     start = time.perf_counter()
     baselines, agents = default_policies()
-    chosen = list(policies) if policies else [*baselines, *agents]
-    if not chosen:
+    multi_agents = shipped_multi_agents()
+    suites, multi_suites = split_suites(suites, multi_suites)
+    multi_chosen = multi_policies(protocol, policies)[0] if multi_suites else []
+    # multi-robot agents are evaluated in the multi-robot section only
+    chosen = [p for p in (policies or [*baselines, *agents]) if p not in multi_agents
+              ] if suites else []
+    if not chosen and not multi_chosen:
         raise ValueError("no policies to evaluate: no baseline is registered and no agent "
                          "is shipped")
-    for name in chosen:  # fail fast, before any worker starts
+    for name in dict.fromkeys([*chosen, *multi_chosen]):  # fail fast, before any worker
         load_policy(name)
     loaded = {name: load_suite(name) for name in suites}
     jobs = [job for p in chosen for s in loaded.values()
             for job in plan(p, s, protocol.episodes, protocol.seed, protocol.seed_groups)]
     by_key: dict[tuple[str, str], list[JobResult]] = {}
-    for result in execute(jobs, backend, workers, address, progress, desc="leaderboard"):
-        by_key.setdefault((result.job.policy, result.job.suite), []).append(result)
+    if jobs:
+        for result in execute(jobs, backend, workers, address, progress, desc="leaderboard"):
+            by_key.setdefault((result.job.policy, result.job.suite), []).append(result)
+    multi = (run_multi(protocol, policies, multi_suites, workers, progress, n_resamples)
+             if multi_suites else None)
     wall = time.perf_counter() - start
     run_settings = {**(settings or {}), "protocol": protocol.name, "workers": workers,
                     "backend": backend, "n_resamples": n_resamples,
@@ -80,4 +120,6 @@ def run_leaderboard(protocol: Protocol, policies: Sequence[str] | None = None,
                   "n_resamples": n_resamples,
                   "agents": [p for p in chosen if p in agents]},
         suites={s.name: list(s.names) for s in loaded.values()},
-        policies=chosen, agents_note=agents_status(), results=results, meta=lb_meta)
+        policies=chosen, agents_note=agents_status(), results=results,
+        multi=multi.model_dump(mode="json", by_alias=True) if multi is not None else None,
+        meta=lb_meta)

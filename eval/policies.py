@@ -5,7 +5,9 @@ In this order:
 1. a baseline name registered with :func:`baselines.base.register_policy` (every module of
    the ``baselines`` package is imported first, so its registrations run);
 2. a shipped agent name, through ``train.agents.load_agent(name)`` (if ``train.agents``
-   exists and lists the name in ``shipped_agents()``);
+   exists and lists the name in ``shipped_agents()`` or ``shipped_multi_agents()``, the
+   shared-parameter multi-robot agents such as ``ppo-multi``); a known agent name whose
+   folder is not in this checkout is an error that says so;
 3. an existing file or folder: a trained model, through
    ``train.agents.load_agent_file(path, trust=...)`` (an exported agent folder, or with
    ``trust=True`` formats that unpickle code, e.g. SB3 ``.zip`` files);
@@ -70,6 +72,20 @@ def shipped_agents() -> list[str]:
     return sorted(fn()) if callable(fn) else []
 
 
+def shipped_multi_agents() -> list[str]:
+    """Names of shipped multi-robot agents (``train.agents.shipped_multi_agents()``), or
+    []. They are evaluated in the leaderboard's multi-robot section only."""
+    mod = _train_agents()
+    fn = getattr(mod, "shipped_multi_agents", None)
+    return sorted(fn()) if callable(fn) else []
+
+
+def _agent_names() -> set[str]:
+    """Every agent name ``train.agents`` knows, shipped in this checkout or not."""
+    mod = _train_agents()
+    return {*getattr(mod, "SHIPPED", {}), *getattr(mod, "SHIPPED_MULTI", {})}
+
+
 def agents_status() -> str:
     """One sentence on where learned agents come from (for reports)."""
     mod = _train_agents()
@@ -78,8 +94,15 @@ def agents_status() -> str:
     if not callable(getattr(mod, "shipped_agents", None)):
         return "train.agents has no shipped_agents(): no shipped agents evaluated"
     names = shipped_agents()
-    return (f"shipped agents: {', '.join(names)}" if names
+    text = (f"shipped agents: {', '.join(names)}" if names
             else "train.agents.shipped_agents() lists no agents")
+    multi = shipped_multi_agents()
+    missing = sorted(set(getattr(mod, "SHIPPED_MULTI", {})) - set(multi))
+    if multi:
+        text += f"; multi-robot agents (multi-robot section only): {', '.join(multi)}"
+    if missing:
+        text += f"; multi-robot agents not shipped in this checkout: {', '.join(missing)}"
+    return text
 
 
 class PredictPolicy(Policy):
@@ -134,7 +157,7 @@ def _require_train(what: str, fn_name: str) -> Callable:
 
 
 def known_names() -> list[str]:
-    return [*discover_baselines(), *shipped_agents()]
+    return [*discover_baselines(), *shipped_agents(), *shipped_multi_agents()]
 
 
 def load_policy(name_or_path: str, trust: bool = False, **kwargs: Any) -> Policy:
@@ -143,8 +166,14 @@ def load_policy(name_or_path: str, trust: bool = False, **kwargs: Any) -> Policy
     spec = str(name_or_path)
     if spec in discover_baselines():
         return make_policy(spec, **kwargs)
-    if spec in shipped_agents():
-        return as_policy(_require_train(spec, "load_agent")(spec), spec)
+    shipped = spec in shipped_agents() or spec in shipped_multi_agents()
+    if shipped or (spec in _agent_names() and not Path(spec).exists()):
+        loader = _require_train(spec, "load_agent")
+        try:  # a known agent that is not shipped here: load_agent says so
+            agent = loader(spec)
+        except Exception as e:
+            raise PolicyError(f"policy {spec!r}: {e}") from e
+        return as_policy(agent, spec)
     if Path(spec).exists():
         loader = _require_train(spec, "load_agent_file")
         try:

@@ -11,6 +11,9 @@ Both are rendered from a :class:`eval.results.Leaderboard` (so ``sur-eval leader
   for every scenario of ``paper`` and the first :data:`PLOTS_PER_SUITE` of other suites;
 - findings: the best policy per suite, and how each learned agent compares with the best
   baseline (stated whichever way it goes);
+- the multi-robot section (:mod:`eval.multi_board`, if the leaderboard has one): per
+  multi-robot suite a summary table and one table per scenario, rows sorted by success
+  per agent;
 - provenance: protocol, commit, versions, hardware, wall time.
 
 The HTML page needs nothing from outside: inline CSS, PNGs as base64 data URIs, and a
@@ -25,7 +28,7 @@ import html
 from collections.abc import Sequence
 from pathlib import Path
 
-from eval import plots, tables
+from eval import multi_board, plots, tables
 from eval.atomic import atomic_write
 from eval.paper import (
     PAPER_DIGITS,
@@ -95,6 +98,9 @@ def findings(lb: Leaderboard) -> list[str]:
                 verdict = "does not clearly beat (intervals overlap)"
             out.append(f"{suite}: agent {r.policy} {verdict} the best baseline {top.policy}: "
                        f"success {_pct(r.aggregate)} vs {_pct(top.aggregate)}.")
+    section = multi_board.section_of(lb)
+    if section is not None:
+        out += multi_board.findings(section)
     return out
 
 
@@ -201,9 +207,43 @@ def render_markdown(lb: Leaderboard) -> str:
             have = [r for r in results if name in r.per_scenario]
             lines += [f"### `{name}`", ""]
             lines += _md_results(have, [r.per_scenario[name] for r in have]) + [""]
+    lines += _md_multi(lb)
     lines += ["## Provenance", ""]
     lines += _md_table(["", ""], [[k, v] for k, v in provenance_rows(lb)]) + [""]
     return "\n".join(lines)
+
+
+def _multi_title(suite: str, scenario: str | None, section) -> str:
+    if scenario is None:
+        return "All scenarios (stratified by scenario):"
+    return f"`{scenario}` ({section.robots.get(scenario, '?')} robots)"
+
+
+def _md_multi(lb: Leaderboard) -> list[str]:
+    section = multi_board.section_of(lb)
+    if section is None:
+        return []
+    lines = ["## Multi-robot (`sur_multi_v0`)", "", multi_board.protocol_text(section), "",
+             multi_board.wall_text(section), ""]
+    headers = ["policy", "episodes", "agent episodes",
+               *map(multi_board.header, multi_board.COLUMNS)]
+    current = None
+    for suite, scenario, rows in multi_board.tables_of(section):
+        if suite != current:
+            lines += [f"### Multi-robot suite `{suite}`", ""]
+            current = suite
+        title = _multi_title(suite, scenario, section)
+        lines += [title if scenario is None else f"#### {title}", ""]
+        best = multi_board.best_success(rows)
+        body = []
+        for i, r in enumerate(rows):
+            cells = [multi_board.cell(r, c) for c in multi_board.COLUMNS]
+            if i in best:
+                cells[0] = f"**{cells[0]}**"
+            name = f"*{r.policy}*" if r.policy in section.agents else r.policy
+            body.append([name, str(r.episodes), str(r.agent_episodes), *cells])
+        lines += _md_table(headers, body) + [""]
+    return lines
 
 
 # ----- HTML -----------------------------------------------------------------------------
@@ -315,6 +355,42 @@ def _html_table3(lb: Leaderboard) -> str:
             f"<th>Success (%) ours</th></tr></thead><tbody>{''.join(body)}</tbody></table>")
 
 
+def _html_multi(lb: Leaderboard) -> str:
+    section = multi_board.section_of(lb)
+    if section is None:
+        return ""
+    parts = ['<h2 id="multi">Multi-robot (<code>sur_multi_v0</code>)</h2>',
+             f'<p class="note">{_e(multi_board.protocol_text(section))}</p>',
+             f'<p class="note">{_e(multi_board.wall_text(section))}</p>']
+    head = "".join(f"<th>{_e(multi_board.header(c))}</th>" for c in multi_board.COLUMNS)
+    current = None
+    for suite, scenario, rows in multi_board.tables_of(section):
+        if suite != current:
+            parts.append(f'<h3 id="multi-{_slug(suite)}">Multi-robot suite '
+                         f"<code>{_e(suite)}</code></h3>")
+            current = suite
+        title = _multi_title(suite, scenario, section)
+        parts.append(f'<p class="note">{_e(title)}</p>' if scenario is None
+                     else f"<h4>{_e(title)}</h4>")
+        best = multi_board.best_success(rows)
+        body = []
+        for i, r in enumerate(rows):
+            cls = ' class="agent"' if r.policy in section.agents else ""
+            cells = []
+            for c in multi_board.COLUMNS:
+                point, ci = multi_board.cell_parts(r, c)
+                best_cls = ' class="best"' if c == "success" and i in best else ""
+                ci_html = f'<span class="ci">{_e(ci)}</span>' if ci else ""
+                cells.append(f"<td{best_cls}>{_e(point)}{ci_html}</td>")
+            body.append(f"<tr><td{cls}>{_e(r.policy)}</td><td>{r.episodes}</td>"
+                        f"<td>{r.agent_episodes}</td>{''.join(cells)}</tr>")
+        table_id = f"multi-{_slug(suite)}" + (f"-{_slug(scenario)}" if scenario else "")
+        parts.append(f'<table class="results multi" id="{_e(table_id)}"><thead><tr>'
+                     f"<th>policy</th><th>episodes</th><th>agent episodes</th>{head}</tr>"
+                     f"</thead><tbody>{''.join(body)}</tbody></table>")
+    return "\n".join(parts)
+
+
 def render_html(lb: Leaderboard, figures: bool = True) -> str:
     parts = ["<h1>sur-gym leaderboard</h1>", f'<p class="note">{_e(protocol_text(lb))}</p>',
              '<p class="note">Cells: IQM with its 95 % CI below it (success: rate with a 95 % '
@@ -340,6 +416,7 @@ def render_html(lb: Leaderboard, figures: bool = True) -> str:
                                        [r.per_scenario[name] for r in have]))
             if name in plotted:
                 parts.append(_figures(lb, have, name))
+    parts.append(_html_multi(lb))
     prov = "".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>"
                    for k, v in provenance_rows(lb))
     parts.append(f'<h2>Provenance</h2><table id="provenance">{prov}</table>')

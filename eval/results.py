@@ -164,6 +164,8 @@ class Leaderboard(_Strict):
     policies: list[str]
     agents_note: str = ""
     results: list[ResultsFile]
+    # the multi-robot section (eval.multi_board.MultiSection as JSON, validated there)
+    multi: dict[str, Any] | None = None
     meta: Meta
 
     def result(self, policy: str, suite: str) -> ResultsFile | None:

@@ -50,19 +50,22 @@ def headline(name: str) -> str:
     return "iqm" if METRIC_SPECS[name].kind is float else "mean"
 
 
-def point_and_ci(agg, name: str) -> tuple[float | None, tuple[float | None, float | None]]:
-    """The headline value of metric ``name`` in an Aggregate and its 95 % interval."""
+def point_and_ci(agg, name: str, statistic: str | None = None
+                 ) -> tuple[float | None, tuple[float | None, float | None]]:
+    """The headline value of metric ``name`` in an Aggregate and its 95 % interval
+    (``statistic`` "iqm" or "mean" instead of the headline)."""
     if name == "success":
         return agg.success_rate, agg.success_ci95
     summary = getattr(agg, name)
-    if headline(name) == "iqm":
+    if (statistic or headline(name)) == "iqm":
         return summary.iqm, summary.ci95
     return summary.mean, summary.mean_ci95
 
 
-def cell_parts(agg, name: str) -> tuple[str, str]:
-    """(point value, "[lo, hi]") strings of one aggregate cell."""
-    point, (lo, hi) = point_and_ci(agg, name)
+def cell_parts(agg, name: str, statistic: str | None = None) -> tuple[str, str]:
+    """(point value, "[lo, hi]") strings of one aggregate cell (the headline statistic,
+    or ``statistic``)."""
+    point, (lo, hi) = point_and_ci(agg, name, statistic)
     if point is None:
         return "–", ""
     ci = "" if lo is None else f"[{format_value(name, lo)}, {format_value(name, hi)}]"

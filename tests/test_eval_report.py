@@ -2,6 +2,7 @@
 Chromium (tables and images present, images decode, no console message, nothing loaded
 from outside). Built from a tiny synthetic leaderboard, not a full run."""
 
+import json
 import re
 import shutil
 import subprocess
@@ -86,3 +87,122 @@ def test_html_without_figures_is_valid_too(board):
     page = render_html(board, figures=False)
     assert page.startswith("<!DOCTYPE html>") and "data:image/png" not in page
     assert "Content-Security-Policy" in page
+
+
+# ----- the multi-robot section ------------------------------------------------------------
+@pytest.fixture(scope="module")
+def multi_board_run(tmp_path_factory):
+    """A tiny real leaderboard with only the multi-robot section: two policies, one
+    scenario per multi-robot suite, one episode each (a few seconds)."""
+    import eval.multi_board as mb
+    from eval.leaderboard import Protocol, run_leaderboard
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(mb, "MULTI_SUITES", {mb.SHIPPED_SUITE: ("multi_headon_pool",),
+                                    mb.PROCEDURAL_SUITE: ("procedural-multi-medium@3615",)})
+    mp.setattr("eval.leaderboard.MULTI_SUITES", mb.MULTI_SUITES)
+    try:
+        lb = run_leaderboard(Protocol("tiny", 1, 1), ["test-constant", "smc-apf"],
+                             suites=[mb.SHIPPED_SUITE, mb.PROCEDURAL_SUITE], workers=1,
+                             progress=False, n_resamples=50)
+    finally:
+        mp.undo()
+    return lb, write_reports(lb, tmp_path_factory.mktemp("multi_reports"), figures=False)
+
+
+def _md_rows(md: str, heading: str) -> list[list[str]]:
+    """Data rows of the first table after ``heading``."""
+    lines = md.splitlines()
+    k = lines.index(heading)
+    while not lines[k].startswith("| policy"):
+        k += 1
+    rows = []
+    for line in lines[k + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip() for c in line.strip("|").split("|")])
+    return rows
+
+
+def test_multi_section_in_markdown_json_and_html(multi_board_run):
+    from eval.multi_board import MULTI_SECTION_SCHEMA, section_of
+
+    lb, paths = multi_board_run
+    assert lb.suites == {} and lb.results == []  # only the multi-robot suites were asked for
+    md = paths["leaderboard.md"].read_text()
+    assert "## Multi-robot (`sur_multi_v0`)" in md
+    assert "### Multi-robot suite `multi-shipped`" in md
+    assert "### Multi-robot suite `procedural-multi-medium`" in md
+    for col in ("Success per agent (%)", "By robot (%)", "All robots (%)", "Time (s), mean",
+                "Length (cm), mean", "Max error (cm), mean",
+                "Inter-robot collisions (pairs / episodes)", "Robot-collision rate (%)",
+                "Min separation, mean (cm)", "Min separation, min (cm)"):
+        assert col in md, col
+    for heading in ("#### `multi_headon_pool` (2 robots)",
+                    "#### `procedural-multi-medium@3615` (3 robots)"):
+        rows = _md_rows(md, heading)
+        assert sorted(r[0] for r in rows) == ["smc-apf", "test-constant"]
+        success = [float(r[3].strip("*").split()[0]) for r in rows]
+        assert success == sorted(success, reverse=True)  # sorted by success per agent
+        assert all("[" in r[3] for r in rows)  # with its Wilson interval
+    # the JSON: a compact "multi" key (aggregates, no episodes or trajectories)
+    data = json.loads(paths["leaderboard.json"].read_text())
+    multi = data["multi"]
+    assert multi["schema"] == MULTI_SECTION_SCHEMA and multi["policies"] == [
+        "test-constant", "smc-apf"]
+    assert "trajectories" not in json.dumps(multi) and "episodes\": [" not in json.dumps(multi)
+    rows = {(r["policy"], r["suite"], r["scenario"]): r for r in multi["rows"]}
+    assert len(rows) == 2 * (2 + 2)  # per policy: two suite summaries, two scenarios
+    assert ("smc-apf", "multi-shipped", None) in rows  # a suite summary
+    row = rows[("smc-apf", "procedural-multi-medium", "procedural-multi-medium@3615")]
+    assert row["episodes"] == 1 and row["agent_episodes"] == 3 and row["n_robots"] == 3
+    assert set(row["agent_success_rate"]) == {"sur_0", "sur_1", "sur_2"}
+    for key in ("all_success_rate", "inter_robot_collisions", "robot_collision_rate"):
+        assert key in row
+    assert set(row["min_separation_m"]) == {"mean", "min"}
+    lo, hi = row["aggregate"]["success_ci95"]
+    assert 0.0 <= lo <= row["aggregate"]["success_rate"] <= hi <= 1.0
+    # read back and re-rendered (sur-eval leaderboard --from) it is the same
+    back = read_leaderboard(paths["leaderboard.json"])
+    assert back.model_dump() == lb.model_dump()
+    assert section_of(back).rows == section_of(lb).rows
+    assert render_markdown(back) == md
+    page = paths["leaderboard.html"].read_text()
+    assert '<h2 id="multi">' in page and 'id="multi-multi-shipped-multi-headon-pool"' in page
+    assert page.count('<table class="results multi"') == 4
+    assert "Min separation, min (cm)" in page
+
+
+def test_default_leaderboard_includes_the_multi_suites_and_suites_narrow_them():
+    from eval.leaderboard import split_suites
+    from eval.multi_board import MULTI_SUITES
+    from eval.suites import STANDARD_SUITES
+
+    assert split_suites(STANDARD_SUITES) == (list(STANDARD_SUITES), list(MULTI_SUITES))
+    assert split_suites(["paper"]) == (["paper"], [])
+    assert split_suites(["paper", "multi-shipped"]) == (["paper"], ["multi-shipped"])
+    assert split_suites(STANDARD_SUITES, []) == (list(STANDARD_SUITES), [])
+
+
+def test_reduced_multi_section_leaves_out_aco_and_says_so(multi_board_run):
+    from eval.leaderboard import PROTOCOLS
+    from eval.multi_board import REDUCED_LEFT_OUT, MultiSection, multi_policies, wall_text
+    from eval.policies import discover_baselines
+
+    if "aco" not in discover_baselines():
+        pytest.skip("baselines' aco is not registered")
+    reduced, left_out = multi_policies(PROTOCOLS["reduced"])
+    assert "aco" not in reduced and "aco" in left_out and "smc-apf" in reduced
+    full, none = multi_policies(PROTOCOLS["full"])
+    assert "aco" in full and none == {} and set(full) - set(reduced) == {"aco"}
+    assert multi_policies(PROTOCOLS["reduced"], ["aco"]) == (["aco"], {})  # named: runs
+    lb, _ = multi_board_run
+    section = MultiSection.model_validate(
+        {**lb.multi, "left_out": {"aco": REDUCED_LEFT_OUT["aco"]}})
+    assert "Not evaluated: aco" in wall_text(section)
+
+
+def test_a_leaderboard_without_multi_section_renders_as_before(board):
+    assert board.multi is None
+    assert "Multi-robot" not in render_markdown(board)
+    assert 'id="multi"' not in render_html(board, figures=False)

@@ -455,6 +455,28 @@ def test_evaluate_multi_counts_inter_robot_collisions_and_matches_the_env():
         np.testing.assert_array_equal(np.asarray(traj.position_m), np.asarray(positions[a]))
 
 
+def test_mixed_scenarios_in_one_batch_are_each_the_parallel_envs_episode():
+    """evaluate_multi_episodes puts scenarios with the same robot count into one World:
+    every episode must still be the one evaluate_multi (one scenario per batch) gives."""
+    from train.multi import evaluate_multi_episodes
+
+    specs = ["multi_headon_pool", "procedural-multi-easy@5", "multi_swap4", "multi_crossing"]
+    episodes = [(sp, s) for s in (3, 1000) for sp in specs]
+    mixed = evaluate_multi_episodes(FullAhead(), episodes, max_worlds=3)
+    assert [(r["scenario"], r["seed"]) for r in mixed] == [
+        (load_scenario(sp).name, s) for sp, s in episodes]
+    for (spec, seed), r in zip(episodes, mixed):
+        alone = evaluate_multi(FullAhead(), spec, [seed])[0]
+        assert r["min_separation_m"] == alone["min_separation_m"]
+        assert r["inter_robot_collisions"] == alone["inter_robot_collisions"]
+        for a, m in r["agents"].items():
+            np.testing.assert_array_equal(np.asarray(r["trajectories"][a].position_m),
+                                          np.asarray(alone["trajectories"][a].position_m))
+            assert m["success"] == alone["agents"][a]["success"]
+    compact = evaluate_multi_episodes(FullAhead(), episodes[:2], trajectories=False)
+    assert "trajectories" not in compact[0] and "agents" in compact[0]
+
+
 def test_vec_env_parks_robots_that_left_until_the_world_restarts():
     venv = MultiSURVecEnv(2, quick_scenario(time_limit_s=3.0))
     assert venv.num_envs == 4
@@ -531,3 +553,100 @@ def test_pickled_env_continues_identically():
         b = clone.step({x: FULL_AHEAD for x in clone.agents})
         assert a[2] == b[2] and a[3] == b[3]
     assert env.agents == clone.agents == []
+
+
+# ----------------------------------------------------------------------------------------
+# frame-stacked shared PPO through `sur-train --multi`, and `ppo-multi` by name
+# ----------------------------------------------------------------------------------------
+STACKED_YAML = """
+SUR-Obstacles-v0:
+  policy: MlpPolicy
+  n_envs: 4
+  n_timesteps: 256
+  frame_stack: 2
+  env_kwargs: {safety_band_m: 0.25}
+  hyperparams: {n_steps: 32, batch_size: 64, n_epochs: 1, policy_kwargs: {net_arch: [16, 16]}}
+"""
+
+
+@pytest.fixture(scope="module")
+def stacked_multi_run(tmp_path_factory):
+    """A tiny frame-stacked shared-parameter PPO trained through the CLI; the training
+    envs' safety band (the YAML's env_kwargs) is recorded."""
+    import train.multi as multi_mod
+    from train.cli import main as train_main
+
+    tmp = tmp_path_factory.mktemp("stacked_multi")
+    cfg = tmp / "ppo.yml"
+    cfg.write_text(STACKED_YAML)
+    bands = []
+
+    class Spy(multi_mod.MultiSURVecEnv):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            bands.append(float(self.world.settings[4]))
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(multi_mod, "MultiSURVecEnv", Spy)
+    try:
+        assert train_main(["--algo", "ppo", "--multi", "--scenario", "multi_crossing",
+                           "--hyperparams", str(cfg), "--out", str(tmp / "runs"),
+                           "--timesteps", "256", "--checkpoint-freq", "128",
+                           "--no-progress"]) == 0
+    finally:
+        mp.undo()
+    return tmp / "runs" / "ppo_multi" / "seed0", bands
+
+
+def test_frame_stacked_multi_agent_trains_exports_and_runs_in_evaluate_multi(
+        stacked_multi_run):
+    import json
+
+    from eval.policies import load_policy
+
+    run, bands = stacked_multi_run
+    assert bands == [0.25]  # the YAML's env_kwargs reached the training env
+    card = json.loads((run / "export" / "card.json").read_text())
+    summary = json.loads((run / "run.json").read_text())
+    assert card["frame_stack"] == 2 and summary["frame_stack"] == 2
+    assert summary["env_kwargs"] == {"safety_band_m": 0.25}
+    policy = load_policy(str(run / "export"))  # by path
+    assert policy.frame_stack == 2 and card["obs_dim"] == 2 * policy.obs_dim
+    assert policy.obs_mean.shape == (policy.obs_dim,)  # normalised before stacking
+    seen = []
+    original = policy.sb3_policy.predict
+    policy.sb3_policy.predict = lambda x, deterministic: (seen.append(x.shape) or
+                                                          original(x, deterministic))
+    results = evaluate_multi(policy, "multi_crossing", [0, 1])
+    assert len(results) == 2 and set(results[0]["agents"]) == {"sur_0", "sur_1"}
+    assert seen and set(seen) == {(4, 2 * policy.obs_dim)}  # both worlds, stacked input
+    for r in results:  # every robot's episode ran to its end
+        for m in r["agents"].values():
+            assert m["success"] or m["collisions"] or m["time_s"] >= 90.0 - 1e-6
+
+
+def test_ppo_multi_loads_by_name_when_shipped_and_is_multi_section_only(
+        stacked_multi_run, monkeypatch, tmp_path):
+    import shutil
+
+    import train.agents as agents_mod
+    from eval.leaderboard import default_policies
+    from eval.multi_board import default_multi_policies
+    from eval.policies import PolicyError, agents_status, load_policy, shipped_multi_agents
+
+    run, _ = stacked_multi_run
+    monkeypatch.setattr(agents_mod, "AGENTS_DIR", tmp_path)
+    assert shipped_multi_agents() == []
+    with pytest.raises(PolicyError, match="'ppo-multi' is not shipped"):
+        load_policy("ppo-multi")
+    assert "ppo-multi" not in default_multi_policies()[0]
+    assert "not shipped" in agents_status()
+    shutil.copytree(run / "export", tmp_path / "ppo-multi-v0")
+    assert shipped_multi_agents() == ["ppo-multi"]
+    policy = load_policy("ppo-multi")
+    assert policy.name == "ppo-multi" and policy.frame_stack == 2
+    assert agents_mod.load_agent("ppo-multi").frame_stack == 2
+    names, agents = default_multi_policies()
+    assert "ppo-multi" in names and "ppo-multi" in agents
+    assert "ppo-multi" not in default_policies()[1]  # not a single-robot leaderboard agent
+    assert "ppo-multi" in agents_status()

@@ -27,6 +27,10 @@ from sur_gym.world import observation_layout
 
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 SHIPPED = {"ppo": "ppo-v0", "sac": "sac-v0"}
+# shared-parameter multi-robot agents (``sur-train --multi``): the same network and folder
+# format, a valid single-robot policy too, but shipped for and evaluated in the
+# leaderboard's multi-robot section only (docs/multi.md)
+SHIPPED_MULTI = {"ppo-multi": "ppo-multi-v0"}
 CARD_SCHEMA = "sur-agent/1"
 
 
@@ -238,15 +242,25 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
 
 
 def shipped_agents() -> list[str]:
-    """Names of the agents shipped in ``agents/`` (those whose folder exists)."""
+    """Names of the single-robot agents shipped in ``agents/`` (those whose folder
+    exists)."""
     return [name for name, folder in SHIPPED.items() if (AGENTS_DIR / folder).is_dir()]
 
 
+def shipped_multi_agents() -> list[str]:
+    """Names of the shipped multi-robot (shared-parameter) agents whose folder exists."""
+    return [name for name, folder in SHIPPED_MULTI.items() if (AGENTS_DIR / folder).is_dir()]
+
+
 def load_agent(name: str) -> SB3Policy:
-    """A shipped agent by name (``ppo``, ``sac``)."""
-    if name not in SHIPPED:
-        raise AgentLoadError(f"unknown agent {name!r}; shipped agents: {sorted(SHIPPED)}")
-    folder = AGENTS_DIR / SHIPPED[name]
+    """A shipped agent by name (``ppo``, ``sac``, ``ppo-multi``)."""
+    folders = {**SHIPPED, **SHIPPED_MULTI}
+    if name not in folders:
+        raise AgentLoadError(f"unknown agent {name!r}; shipped agents: {sorted(folders)}")
+    folder = AGENTS_DIR / folders[name]
     if not folder.is_dir():
-        raise AgentLoadError(f"agent {name!r} is not shipped in this checkout ({folder})")
+        hint = (" (train one with `sur-train --algo ppo --multi` and copy its export/ "
+                "folder there, docs/multi.md)" if name in SHIPPED_MULTI else "")
+        raise AgentLoadError(f"agent {name!r} is not shipped in this checkout ({folder})"
+                             + hint)
     return load_agent_dir(folder, name=name)

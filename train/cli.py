@@ -41,6 +41,22 @@ def _git_commit() -> str:
         return "unknown"
 
 
+def wrap_vec_env(venv, cfg, stats_file: Path | None = None):
+    """The training env's wrappers, shared by single- and multi-robot training:
+    ``VecNormalize`` (new from ``cfg.normalize``, or loaded from ``stats_file``), then, with
+    ``cfg.frame_stack`` > 1, ``VecFrameStack`` on top (stacked after normalisation, as RL
+    Zoo does). Returns (the env the model trains on, the ``VecNormalize`` to save)."""
+    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
+
+    if stats_file is not None:
+        normalized = VecNormalize.load(str(stats_file), venv)
+    else:
+        normalized = VecNormalize(venv, **cfg.normalize.model_dump())
+    if cfg.frame_stack > 1:
+        return VecFrameStack(normalized, cfg.frame_stack), normalized
+    return normalized, normalized
+
+
 def _latest_checkpoint(run_dir: Path) -> tuple[Path, int] | None:
     best = None
     for f in (run_dir / "checkpoints").glob("model_*_steps.zip"):
@@ -80,16 +96,10 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     if resume and checkpoint is None:
         print(f"[{algo} seed {seed}] nothing to resume in {run_dir}, starting fresh",
               file=sys.stderr)
-    if checkpoint is not None:
-        done_steps = checkpoint[1]
-        stats = run_dir / "checkpoints" / f"model_vecnormalize_{done_steps}_steps.pkl"
-        env = VecNormalize.load(str(stats), env)
-    else:
-        done_steps = 0
-        env = VecNormalize(env, **cfg.normalize.model_dump())
-    normalized = env
-    if cfg.frame_stack > 1:  # stacked after normalisation, as RL Zoo does
-        env = VecFrameStack(env, cfg.frame_stack)
+    done_steps = checkpoint[1] if checkpoint is not None else 0
+    stats = (run_dir / "checkpoints" / f"model_vecnormalize_{done_steps}_steps.pkl"
+             if checkpoint is not None else None)
+    env, normalized = wrap_vec_env(env, cfg, stats)
     if checkpoint is not None:
         model = cls.load(checkpoint[0], env=env, device="cpu",
                          tensorboard_log=str(run_dir / "tb"))

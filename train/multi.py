@@ -194,14 +194,16 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
     Hyperparameters: the ``sur_multi_v0`` block of ``hyperparams`` (default
     ``train/hyperparams/ppo.yml``) if it has one, else its ``SUR-Obstacles-v0`` block;
     ``n_envs`` there is the number of robots trained at once, so ``n_worlds`` defaults
-    to ``ceil(n_envs / n_robots)``. ``timesteps`` counts sub-env steps (parked ones
+    to ``ceil(n_envs / n_robots)``. ``frame_stack`` and ``env_kwargs`` mean what they
+    mean for ``sur-train`` (``train.cli.wrap_vec_env``: ``VecFrameStack`` after
+    ``VecNormalize``; ``env_kwargs`` for the training env only); the ``env_kwargs``
+    argument is merged over the file's. ``timesteps`` counts sub-env steps (parked ones
     included; ``run.json`` gives the parked share)."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import CheckpointCallback
-    from stable_baselines3.common.vec_env import VecNormalize
 
     from train.agents import export_agent
-    from train.cli import _configure_threads, _git_commit
+    from train.cli import _configure_threads, _git_commit, wrap_vec_env
 
     user_numba = "NUMBA_NUM_THREADS" in os.environ
     _configure_threads(torch_threads)
@@ -211,14 +213,14 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
         numba.set_num_threads(1)
     cfg = _multi_config(hyperparams)
     total = int(timesteps or cfg.n_timesteps)
-    probe = MultiRobotCore(1, scenario, **(env_kwargs or {}))
-    n_robots = probe.n_robots
+    train_kwargs = {**cfg.env_kwargs, **(env_kwargs or {})}
+    n_robots = MultiRobotCore(1, scenario, **train_kwargs).n_robots
     n_worlds = int(n_worlds or max(1, math.ceil(cfg.n_envs / n_robots)))
     run_dir = Path(out_dir) / "ppo_multi" / f"seed{seed}"
     run_dir.mkdir(parents=True, exist_ok=True)
-    raw = MultiSURVecEnv(n_worlds, scenario, **(env_kwargs or {}))
+    raw = MultiSURVecEnv(n_worlds, scenario, **train_kwargs)
     raw.seed(seed)
-    env = VecNormalize(raw, **cfg.normalize.model_dump())
+    env, normalized = wrap_vec_env(raw, cfg)
     model = PPO(cfg.policy, env, seed=seed, verbose=0, device="cpu",
                 tensorboard_log=str(run_dir / "tb"), **cfg.hyperparams)
     callback = CheckpointCallback(save_freq=max(checkpoint_freq // raw.num_envs, 1),
@@ -229,21 +231,23 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
                 tb_log_name="run")
     wall = time.time() - started
     model.save(run_dir / "final_model.zip")
-    env.save(str(run_dir / "vecnormalize.pkl"))
+    normalized.save(str(run_dir / "vecnormalize.pkl"))
     scenario_name = raw.core.source.name
     summary = {
         "algo": "ppo", "multi_robot": True, "shared_parameters": True, "seed": seed,
         "scenario": scenario_name, "n_robots": n_robots, "n_worlds": n_worlds,
+        "frame_stack": cfg.frame_stack, "env_kwargs": train_kwargs,
         "timesteps": int(model.num_timesteps), "parked_fraction": round(raw.parked_fraction, 4),
         "wall_time_s": round(wall, 1),
         "hyperparams_file": str(hyperparams or "train/hyperparams/ppo.yml"),
         "config": cfg.model_dump(), "commit": _git_commit(), "run_dir": str(run_dir),
     }
-    export_agent(model, env, run_dir / "export", {
+    export_agent(model, normalized, run_dir / "export", {
         "name": "ppo-multi", "version": "0", "seed": seed, "timesteps": int(model.num_timesteps),
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
+        "frame_stack": cfg.frame_stack,
         "multi_robot": {"scenario": scenario_name, "n_robots": n_robots, "n_worlds": n_worlds,
-                        "shared_parameters": True},
+                        "shared_parameters": True, "env_kwargs": train_kwargs},
         "hyperparams": cfg.model_dump()})
     (run_dir / "run.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     env.close()
@@ -274,59 +278,101 @@ def evaluate_multi(policy_or_name: Any, scenario: Any, seeds: Sequence[int],
     robots during the episode), ``inter_robot_collisions`` (robot pairs that touched),
     ``all_success``, and the per-agent ``trajectories`` (:class:`eval.metrics.Trajectory`)
     and the ``scene``."""
-    from eval.metrics import Trajectory, episode_metrics
+    return evaluate_multi_episodes(policy_or_name, [(scenario, s) for s in seeds],
+                                   env_kwargs, max_worlds)
+
+
+def evaluate_multi_episodes(policy_or_name: Any, episodes: Sequence[tuple[Any, int]],
+                            env_kwargs: dict[str, Any] | None = None, max_worlds: int = 64,
+                            trajectories: bool = True) -> list[dict[str, Any]]:
+    """:func:`evaluate_multi` for a list of ``(scenario, seed)`` episodes, scenarios
+    mixed: episodes of scenarios with the same robot count run as worlds of one
+    ``World`` (at most ``max_worlds`` at a time), so a suite of layouts costs one batch,
+    not one per layout. Each episode is still the parallel env's episode for its
+    scenario and seed (the result does not depend on the batching for a policy that acts
+    on each robot independently, the rule of :class:`baselines.base.Policy`). Results
+    come in the order of ``episodes``; ``trajectories=False`` leaves out the
+    trajectories and the scene (the metrics are computed from them either way)."""
+    from sur_gym.scenarios import robots_per_episode, scenario_source
 
     policy = _resolve_policy(policy_or_name)
-    seeds = [int(s) for s in seeds]
-    results: list[dict[str, Any]] = []
-    for start in range(0, len(seeds), max_worlds):
-        chunk = seeds[start:start + max_worlds]
-        core = MultiRobotCore(len(chunk), scenario, **(env_kwargs or {}))
-        n, n_robots, world = core.n, core.n_robots, core.world
-        names = agent_names(n_robots)
-        for w, s in enumerate(chunk):
-            core.load(w, seeding.np_random(s)[0], observe=False)
-        world.observe_new(np.ones(n, dtype=np.bool_))
-        core.update_separation()
-        infos = [core.info(i) for i in range(n)]
-        scenes = [core.scenarios[i // n_robots] for i in range(n)]
-        trajs = [Trajectory.start(scenes[i], infos[i], robot=i % n_robots) for i in range(n)]
-        robot_hit = np.zeros(n, dtype=bool)
-        for i, info in enumerate(infos):
-            info["robot_index"] = i % n_robots
-        policy.reset(world.obs.copy(), infos, scenes)
-        min_sep = core.separation.reshape(len(chunk), n_robots).min(axis=1)
-        pairs: list[set[tuple[int, int]]] = [set() for _ in chunk]
-        _touching_pairs(core, pairs)
-        while core.live.any():
-            live = core.live.copy()
-            actions = np.asarray(policy.act(world.obs.copy()), dtype=np.float64)
-            if actions.shape != (n, ACTION_SIZE):
-                raise ValueError(f"policy {getattr(policy, 'name', policy)!r} returned actions "
-                                 f"of shape {actions.shape}, expected {(n, ACTION_SIZE)}")
-            actions = np.where(live[:, None], actions, 0.0)
-            _, terminated, truncated = core.step(actions)
-            for i in np.flatnonzero(live):
-                info = core.info(int(i))
-                trajs[i].record(actions[i], info)
-                robot_hit[i] |= info["robot_collision"]
-            min_sep = np.minimum(min_sep, core.separation.reshape(len(chunk), n_robots).min(1))
-            if (world.collision & live).any():
-                _touching_pairs(core, pairs)
-            core.live &= ~(live & (terminated | truncated))
-        for w, s in enumerate(chunk):
-            agents, agent_trajs = {}, {}
-            for j, name in enumerate(names):
-                i = w * n_robots + j
-                agents[name] = {**episode_metrics(trajs[i]), "robot_collision": bool(robot_hit[i])}
-                agent_trajs[name] = trajs[i]
-            results.append({
-                "scenario": core.scenarios[w].name, "seed": s, "agents": agents,
-                "min_separation_m": float(min_sep[w]),
-                "inter_robot_collisions": len(pairs[w]),
-                "all_success": all(a["success"] for a in agents.values()),
-                "trajectories": agent_trajs, "scene": core.scenarios[w],
-            })
+    sources: dict[Any, Any] = {}
+    items = []
+    for spec, seed in episodes:
+        key = spec if isinstance(spec, str) else id(spec)
+        if key not in sources:
+            sources[key] = scenario_source(spec)
+        items.append((sources[key], int(seed)))
+    groups: dict[int, list[int]] = {}
+    for k, (source, _) in enumerate(items):
+        groups.setdefault(robots_per_episode(source), []).append(k)
+    results: list[dict[str, Any] | None] = [None] * len(items)
+    for indices in groups.values():
+        for start in range(0, len(indices), max_worlds):
+            chunk = indices[start:start + max_worlds]
+            runs = _run_worlds(policy, [items[k] for k in chunk], env_kwargs or {},
+                               trajectories)
+            for k, r in zip(chunk, runs):
+                results[k] = r
+    return results  # type: ignore[return-value]
+
+
+def _run_worlds(policy, items: Sequence[tuple[Any, int]], env_kwargs: dict[str, Any],
+                trajectories: bool) -> list[dict[str, Any]]:
+    """One episode per ``(source, seed)`` of ``items`` (same robot count), world ``w``
+    the episode of ``items[w]``, all in one ``World``."""
+    from eval.metrics import Trajectory, episode_metrics
+
+    core = MultiRobotCore(len(items), items[0][0], **env_kwargs)
+    n, n_robots, world = core.n, core.n_robots, core.world
+    names = agent_names(n_robots)
+    for w, (source, seed) in enumerate(items):
+        core.set_source(source)
+        core.load(w, seeding.np_random(seed)[0], observe=False)
+    world.observe_new(np.ones(n, dtype=np.bool_))
+    core.update_separation()
+    infos = [core.info(i) for i in range(n)]
+    scenes = [core.scenarios[i // n_robots] for i in range(n)]
+    trajs = [Trajectory.start(scenes[i], infos[i], robot=i % n_robots) for i in range(n)]
+    robot_hit = np.zeros(n, dtype=bool)
+    for i, info in enumerate(infos):
+        info["robot_index"] = i % n_robots
+    policy.reset(world.obs.copy(), infos, scenes)
+    min_sep = core.separation.reshape(len(items), n_robots).min(axis=1)
+    pairs: list[set[tuple[int, int]]] = [set() for _ in items]
+    _touching_pairs(core, pairs)
+    while core.live.any():
+        live = core.live.copy()
+        actions = np.asarray(policy.act(world.obs.copy()), dtype=np.float64)
+        if actions.shape != (n, ACTION_SIZE):
+            raise ValueError(f"policy {getattr(policy, 'name', policy)!r} returned actions "
+                             f"of shape {actions.shape}, expected {(n, ACTION_SIZE)}")
+        actions = np.where(live[:, None], actions, 0.0)
+        _, terminated, truncated = core.step(actions)
+        for i in np.flatnonzero(live):
+            info = core.info(int(i))
+            trajs[i].record(actions[i], info)
+            robot_hit[i] |= info["robot_collision"]
+        min_sep = np.minimum(min_sep, core.separation.reshape(len(items), n_robots).min(1))
+        if (world.collision & live).any():
+            _touching_pairs(core, pairs)
+        core.live &= ~(live & (terminated | truncated))
+    results = []
+    for w, (_, seed) in enumerate(items):
+        agents, agent_trajs = {}, {}
+        for j, name in enumerate(names):
+            i = w * n_robots + j
+            agents[name] = {**episode_metrics(trajs[i]), "robot_collision": bool(robot_hit[i])}
+            agent_trajs[name] = trajs[i]
+        result = {
+            "scenario": core.scenarios[w].name, "seed": seed, "agents": agents,
+            "min_separation_m": float(min_sep[w]),
+            "inter_robot_collisions": len(pairs[w]),
+            "all_success": all(a["success"] for a in agents.values()),
+        }
+        if trajectories:
+            result.update(trajectories=agent_trajs, scene=core.scenarios[w])
+        results.append(result)
     return results
 
 
@@ -340,28 +386,39 @@ def _touching_pairs(core: MultiRobotCore, pairs: list[set[tuple[int, int]]]) -> 
             pairs[w].add((int(a), int(b)))
 
 
-def summarize_multi(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """Per scenario: per-agent success rate, every robot's success, the separation and
-    the inter-robot collisions, and the aggregate of the per-agent metrics
-    (:func:`eval.aggregate.aggregate`, one episode per agent)."""
+def summarize_multi(results: Sequence[dict[str, Any]], by: Any = None,
+                    n_resamples: int | None = None) -> dict[str, Any]:
+    """Per scenario (or per ``by(result)``, e.g. one name for a whole suite): per-agent
+    success rates (``agent_success_rate``: agent -> rate; ``success_rate`` over every
+    agent-episode, its 95 % Wilson interval in ``aggregate.success_ci95``), every robot's
+    success (``all_success_rate`` with its Wilson interval ``all_success_ci95``), the
+    separation and the inter-robot collisions, and the aggregate of the per-agent metrics
+    (:func:`eval.aggregate.aggregate`, one episode per agent, stratified by scenario)."""
+    from eval import stats
     from eval.aggregate import aggregate
 
+    key = by or (lambda r: r["scenario"])
+    resamples = stats.N_RESAMPLES if n_resamples is None else n_resamples
     out: dict[str, Any] = {}
-    for name in dict.fromkeys(r["scenario"] for r in results):
-        rs = [r for r in results if r["scenario"] == name]
-        per_agent = {a: float(np.mean([r["agents"][a]["success"] for r in rs]))
-                     for a in rs[0]["agents"]}
-        flat = [{"scenario": name, **m} for r in rs for m in r["agents"].values()]
+    for name in dict.fromkeys(key(r) for r in results):
+        rs = [r for r in results if key(r) == name]
+        agent_names_ = list(dict.fromkeys(a for r in rs for a in r["agents"]))
+        per_agent = {a: float(np.mean([r["agents"][a]["success"] for r in rs
+                                       if a in r["agents"]])) for a in agent_names_}
+        flat = [{**m, "scenario": r["scenario"]} for r in rs for m in r["agents"].values()]
         seps = np.array([r["min_separation_m"] for r in rs])
+        wins = int(sum(bool(r["all_success"]) for r in rs))
         out[name] = {
             "episodes": len(rs),
+            "agent_episodes": len(flat),
             "agent_success_rate": per_agent,
             "success_rate": float(np.mean([m["success"] for m in flat])),
-            "all_success_rate": float(np.mean([r["all_success"] for r in rs])),
+            "all_success_rate": wins / len(rs),
+            "all_success_ci95": stats.wilson_interval(wins, len(rs)),
             "min_separation_m": {"mean": float(seps.mean()), "min": float(seps.min())},
             "inter_robot_collisions": int(sum(r["inter_robot_collisions"] for r in rs)),
             "robot_collision_rate": float(np.mean([m["robot_collision"] for m in flat])),
-            "aggregate": aggregate(flat),
+            "aggregate": aggregate(flat, resamples),
         }
     return out
 
@@ -448,5 +505,5 @@ def benchmark_multi(seconds: float = 2.0, scenario: Any = "multi_swap4", n_world
     return out
 
 
-__all__ = ["MultiSURVecEnv", "benchmark_multi", "evaluate_multi", "summarize_multi",
-           "train_multi"]
+__all__ = ["MultiSURVecEnv", "benchmark_multi", "evaluate_multi", "evaluate_multi_episodes",
+           "summarize_multi", "train_multi"]

@@ -12,8 +12,9 @@ SUR-Obstacles-v0:
   <<: *common
   n_envs: 16
   n_timesteps: 4000000
-  # memory of the single forward beam: the last 8 observations (0.8 s), newest last
-  frame_stack: 8
+  # frame_stack (SB3 VecFrameStack) is available but off: with 8 frames the policy's
+  # action noise collapsed twice as fast and no run had learned anything at 0.6M steps
+  # (see agents/ppo-v0/card.md)
   hyperparams:
     n_steps: 256
     batch_size: 512
