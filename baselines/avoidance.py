@@ -344,6 +344,10 @@ class EncounterConfig:
     clear_wait_s: float = 2.0  # creep this long after it has left, then cruise
     max_yield_s: float = 20.0  # then go on (and avoid it as if static)
     parked_mps: float = 0.004  # two windows with |residual| below this: it has stopped
+    # after a mover has passed, cross its lane without stopping to look at new echoes
+    # until this far past the point where it was seen (or for at most hurry_s)
+    lane_pass_m: float = 0.6
+    hurry_s: float = 15.0
 
 
 class Encounter:
@@ -365,7 +369,9 @@ class Encounter:
     windows of readings show it has stopped (a linear mover parks at its end), or after
     ``max_yield_s``; it is then avoided as a static obstacle. yield -> clear: the echo
     has gone (the mover has crossed the beam): the points stored since the look began are
-    forgotten and the robot creeps on for ``clear_wait_s``, then cruises."""
+    forgotten and the robot creeps on for ``clear_wait_s``, then cruises; until it is
+    ``lane_pass_m`` past the point where the mover was seen it does not stop to look at
+    new echoes (a shuttle comes back: its lane is no place to linger)."""
 
     def __init__(self, config: EncounterConfig = EncounterConfig(), dt_s: float = 0.1):
         self.cfg = config
@@ -384,10 +390,13 @@ class Encounter:
         self.since = np.zeros(n)
         self.watch_dir = np.zeros((n, 3))
         self.watch_dir[:, 0] = 1.0
+        self.hurry = np.zeros(n, dtype=bool)
+        self.t_hurry = np.zeros(n)
 
     def reset(self, mask: np.ndarray) -> None:
         self.mode[mask] = CRUISE
         self.still_before[mask] = False
+        self.hurry[mask] = False
         for arr in (self.t_mode, self.t_yield, self.sums, self.no_echo, self.since):
             arr[mask] = 0.0
         self.r_last[mask] = np.inf
@@ -410,8 +419,12 @@ class Encounter:
         on_route = (echo & (reading < cfg.range_m) & (reading > cfg.near_m) & (along > 0)
                     & (off < cfg.corridor_m))
         self.t_mode += dt
+        # crossing the lane of a mover that has just passed: no stop to look
+        self.t_hurry += dt
+        lane_gap = np.einsum("ni,ni->n", dec.pos - self.anchor, direction)
+        self.hurry &= (lane_gap < cfg.lane_pass_m) & (self.t_hurry < cfg.hurry_s)
         # cruise -> look
-        look = (self.mode == CRUISE) & memory.fresh & on_route
+        look = (self.mode == CRUISE) & memory.fresh & on_route & ~self.hurry
         self.mode = np.where(look, LOOK, self.mode)
         self.t_mode = np.where(look, 0.0, self.t_mode)
         # hold the heading the echo was seen on (level), so that the beam stays on it
@@ -467,6 +480,8 @@ class Encounter:
         self.mode = np.where(left, CLEAR, np.where(timeout, CRUISE, self.mode))
         self.t_mode = np.where(left | timeout | stopped | restart, 0.0, self.t_mode)
         cleared = (self.mode == CLEAR) & (self.t_mode >= cfg.clear_wait_s)
+        self.hurry |= cleared
+        self.t_hurry = np.where(cleared, 0.0, self.t_hurry)
         self.mode = np.where(cleared, CRUISE, self.mode)
         self.t_mode = np.where(cleared, 0.0, self.t_mode)
         return self.mode.copy()
