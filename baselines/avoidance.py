@@ -347,6 +347,7 @@ class EncounterConfig:
     # after a mover has passed, cross its lane without stopping to look at new echoes
     # until this far past the point where it was seen (or for at most hurry_s)
     lane_pass_m: float = 0.6
+    level_look: bool = True  # hold the depth while looking (else keep the path's climb)
     hurry_s: float = 15.0
 
 
@@ -427,10 +428,11 @@ class Encounter:
         look = (self.mode == CRUISE) & memory.fresh & on_route & ~self.hurry
         self.mode = np.where(look, LOOK, self.mode)
         self.t_mode = np.where(look, 0.0, self.t_mode)
-        # hold the heading the echo was seen on (level), so that the beam stays on it
+        # hold the heading the echo was seen on, level, so that the beam stays on it
         nose = dec.rot[:, :, 0] * np.array([1.0, 1.0, 0.0])
         nose = nose / np.maximum(np.linalg.norm(nose, axis=1, keepdims=True), 1e-9)
-        nose[:, 2] = direction[:, 2]
+        # level: a pitching, diving beam fakes a range rate (a post read as receding)
+        nose[:, 2] = 0.0 if cfg.level_look else direction[:, 2]
         self.watch_dir = np.where(look[:, None], nose, self.watch_dir)
         self.anchor = np.where(look[:, None], memory.level_echo_point, self.anchor)
         self.r_last = np.where(look, reading, self.r_last)

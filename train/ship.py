@@ -5,6 +5,12 @@ on a held-out selection set (procedural-medium layouts from seeds no training po
 and not the leaderboard's frozen suites), copies the best to ``agents/<algo>-v0/`` and
 writes its model card (``card.md``) with the command, hyperparameters, timesteps, wall
 time, seeds, commit and the evaluation results of every seed.
+
+``--algo ppo-multi`` does the same for the shared-parameter multi-robot runs
+(``runs/ppo_multi/seed*``, from ``sur-train --algo ppo --multi``): selection on 20
+``procedural-multi-medium`` layouts (seeds 800000-800019, not the leaderboard's), per-agent
+success, every robot driven by the one policy; the second column is the shipped
+multi-robot scenarios.
 """
 
 from __future__ import annotations
@@ -17,11 +23,13 @@ from pathlib import Path
 import numpy as np
 
 from eval.rollout import run_episodes
-from sur_gym.scenarios import SHIPPED_SCENARIOS
-from train.agents import AGENTS_DIR, SHIPPED, load_agent_dir
+from sur_gym.scenarios import SHIPPED_MULTI_SCENARIOS, SHIPPED_SCENARIOS
+from train.agents import AGENTS_DIR, SHIPPED, SHIPPED_MULTI, load_agent_dir
 
 SELECTION = [f"procedural-medium@{s}" for s in range(700_000, 700_020)]
 PAPER = SHIPPED_SCENARIOS
+MULTI_SELECTION = [f"procedural-multi-medium@{s}" for s in range(800_000, 800_020)]
+RUN_FOLDERS = {"ppo": "ppo", "sac": "sac", "ppo-multi": "ppo_multi"}
 
 
 def evaluate(policy, scenarios, seeds=(0,)) -> dict:
@@ -34,62 +42,101 @@ def evaluate(policy, scenarios, seeds=(0,)) -> dict:
             if len(seeds) == 1 else None}
 
 
+def evaluate_multi_set(policy, scenarios, seeds=(0,)) -> dict:
+    """Per-agent success and collision rates of ``policy`` on every robot."""
+    from train.multi import evaluate_multi_episodes
+
+    results = evaluate_multi_episodes(policy, [(sc, s) for sc in scenarios for s in seeds],
+                                      trajectories=False)
+    agents = [(r["scenario"], m) for r in results for m in r["agents"].values()]
+    per_scenario: dict[str, list[bool]] = {}
+    for name, m in agents:
+        per_scenario.setdefault(name, []).append(bool(m["success"]))
+    return {"episodes": len(results), "agent_episodes": len(agents),
+            "success_rate": float(np.mean([m["success"] for _, m in agents])),
+            "collision_rate": float(np.mean([m["collisions"] > 0 for _, m in agents])),
+            "per_scenario": {k: float(np.mean(v)) for k, v in per_scenario.items()}}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--algo", choices=sorted(SHIPPED), required=True)
+    parser.add_argument("--algo", choices=sorted({**SHIPPED, **SHIPPED_MULTI}), required=True)
     parser.add_argument("--runs", type=Path, default=Path("runs"))
     parser.add_argument("--command", default="", help="the training command, for the card")
+    parser.add_argument("--note", default="", help="a line for the card (e.g. a resume)")
     args = parser.parse_args(argv)
+    multi = args.algo in SHIPPED_MULTI
+    shipped = {**SHIPPED, **SHIPPED_MULTI}
     rows = []
-    for run in sorted((args.runs / args.algo).glob("seed*")):
+    for run in sorted((args.runs / RUN_FOLDERS[args.algo]).glob("seed*")):
         if not (run / "export" / "card.json").is_file():
             continue
         policy = load_agent_dir(run / "export", name=args.algo)
-        sel = evaluate(policy, SELECTION)
-        paper = evaluate(policy, PAPER)
+        if multi:
+            sel = evaluate_multi_set(policy, MULTI_SELECTION)
+            paper = evaluate_multi_set(policy, SHIPPED_MULTI_SCENARIOS, seeds=(0, 1, 2))
+        else:
+            sel = evaluate(policy, SELECTION)
+            paper = evaluate(policy, PAPER)
         summary = json.loads((run / "run.json").read_text())
         rows.append({"run": str(run), "seed": summary["seed"], "selection": sel,
                      "paper": paper, "summary": summary})
         print(f"{run}: selection success {sel['success_rate']:.2f}, "
               f"paper {paper['success_rate']:.2f}")
     if not rows:
-        raise SystemExit(f"no exported runs under {args.runs / args.algo}")
+        raise SystemExit(f"no exported runs under {args.runs / RUN_FOLDERS[args.algo]}")
     best = max(rows, key=lambda r: (r["selection"]["success_rate"],
                                     -r["selection"]["collision_rate"]))
-    target = AGENTS_DIR / SHIPPED[args.algo]
+    target = AGENTS_DIR / shipped[args.algo]
     if target.exists():
         shutil.rmtree(target)
     shutil.copytree(Path(best["run"]) / "export", target)
     s = best["summary"]
+    if multi:
+        what = ("shared-parameter PPO driving every robot of `sur_multi_v0` "
+                f"(trained on `{s['scenario']}`, {s['n_robots']} robots x {s['n_worlds']} "
+                "worlds)")
+        envs = f"{s['n_worlds']} worlds x {s['n_robots']} robots"
+        protocol = ("Selection set: 20 `procedural-multi-medium` layouts (seeds "
+                    "800000-800019), one episode each, per-agent success; second column: "
+                    "the shipped multi-robot scenarios, seeds 0-2. The leaderboard's "
+                    "multi-robot section has the full protocol with confidence intervals.")
+        second = "shipped multi scenarios, per-agent success"
+    else:
+        what = f"{args.algo.upper()} on `SUR-Obstacles-v0`"
+        envs = f"{s['n_envs']} envs"
+        protocol = ("Selection set: 20 `procedural-medium` layouts (seeds 700000-700019), "
+                    "one episode each; paper suite: the six shipped scenarios, seed 0. The "
+                    "leaderboard has the full protocol with confidence intervals.")
+        second = "paper-suite success"
     lines = [
-        f"# {args.algo.upper()} agent `{SHIPPED[args.algo]}`", "",
-        f"Stable-Baselines3 {args.algo.upper()} on `SUR-Obstacles-v0`, shipped seed "
-        f"{best['seed']} (best of {len(rows)} on the held-out selection set).", "",
+        f"# {args.algo.upper()} agent `{shipped[args.algo]}`", "",
+        f"Stable-Baselines3 {what}, shipped seed {best['seed']} (best of {len(rows)} on the "
+        "held-out selection set).", "",
         "## How it was made", "",
         f"- command: `{args.command or f'sur-train --algo {args.algo} --seeds ...'}`",
         f"- shipped with: `python -m train.ship --algo {args.algo} --runs {args.runs}`",
         f"- hyperparameters: `{s['hyperparams_file']}` (copied below)",
-        f"- timesteps: {s['timesteps']:,}; wall time {s['wall_time_s'] / 60:.1f} min on 2 CPU "
-        f"cores (two seeds trained in parallel); {s['n_envs']} envs",
+        f"- timesteps: {s['timesteps']:,}; wall time {s['wall_time_s'] / 60:.1f} min (of the "
+        f"last training call) on 2 CPU cores shared with the other seeds; {envs}",
         f"- commit: `{s['commit']}`",
-        "- training distribution: a pool of procedural layouts, levels and weights below; "
-        "selection and evaluation layouts are drawn from other seeds", "",
+        "- training distribution: procedural layouts (levels and weights below); selection "
+        "and evaluation layouts are drawn from other seeds",
+        *([f"- {args.note}"] if args.note else []), "",
         "```json", json.dumps(s["config"], indent=2), "```", "",
-        "## Evaluation (deterministic actions)", "",
-        "Selection set: 20 `procedural-medium` layouts (seeds 700000-700019), one episode "
-        "each; paper suite: the six shipped scenarios, seed 0. The leaderboard has the full "
-        "protocol with confidence intervals.", "",
+        "## Evaluation (deterministic actions)", "", protocol, "",
         "| seed | timesteps | wall time (min) | selection success | selection collisions | "
-        "paper-suite success |", "|---|---:|---:|---:|---:|---:|"]
+        f"{second} |", "|---|---:|---:|---:|---:|---:|"]
     for r in rows:
         lines.append(f"| {r['seed']}{' (shipped)' if r is best else ''} | "
                      f"{r['summary']['timesteps']:,} | {r['summary']['wall_time_s'] / 60:.1f} | "
                      f"{r['selection']['success_rate']:.2f} | "
                      f"{r['selection']['collision_rate']:.2f} | "
                      f"{r['paper']['success_rate']:.2f} |")
-    lines += ["", "Paper suite, shipped seed: " + ", ".join(
-        f"{k}: {'success' if v else 'fail'}" for k, v in best["paper"]["per_scenario"].items()),
-        ""]
+    per = best["paper"]["per_scenario"] or {}
+    lines += ["", "Shipped seed, per scenario: " + ", ".join(
+        f"{k}: {v if isinstance(v, bool) else f'{v:.2f}'}".replace("True", "success")
+        .replace("False", "fail") for k, v in per.items()), ""]
     (target / "card.md").write_text("\n".join(lines))
     (target / "selection.json").write_text(json.dumps(rows, indent=2, default=str) + "\n")
     print(f"shipped {best['run']} -> {target}")
