@@ -48,3 +48,19 @@ def test_readme_block_is_replaced_and_the_figure_extracted(tmp_path):
     assert (tmp_path / "table3_trajectories.png").read_bytes() == png
     update(readme, tmp_path)  # idempotent
     assert readme.read_text() == text
+
+
+def test_readme_block_carries_the_multi_robot_suite_when_present(tmp_path):
+    multi = ("\n## Multi-robot (`sur_multi_v0`)\n\n### Multi-robot suite `multi-shipped`\n\n"
+             "All scenarios:\n\n| policy | Success per agent (%) |\n|---|---|\n| ppo | 75 |\n\n"
+             "#### `multi_crossing`\n\n| policy | x |\n|---|---|\n| ppo | 1 |\n")
+    (tmp_path / "leaderboard.md").write_text(MD + multi)
+    (tmp_path / "leaderboard.html").write_text("")
+    readme = tmp_path / "README.md"
+    readme.write_text(f"{START}\n{END}\n")
+    update(readme, tmp_path)
+    text = readme.read_text()
+    assert "| ppo | 75 |" in text and "| ppo | 1 |" not in text  # the suite table only
+    (tmp_path / "leaderboard.md").write_text(MD)
+    update(readme, tmp_path)
+    assert "Multi-robot" not in readme.read_text()
