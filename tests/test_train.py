@@ -183,3 +183,26 @@ def test_frame_stacked_agent_sees_what_vecframestack_gave_it_in_training(tmp_pat
             ended = True
             policy.reset(raw, mask=dones)
     assert ended
+
+
+def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():
+    """`sur-train --multi --init-from ppo` starts from the shipped agent: the new model must
+    act exactly as it does; a model with another network is a clear error."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from train.agents import load_agent, warm_start
+    from train.multi import MultiSURVecEnv
+
+    cfg = load_config("ppo")
+    env = VecNormalize(MultiSURVecEnv(1, "multi_crossing"), **cfg.normalize.model_dump())
+    model = PPO(cfg.policy, env, seed=0, device="cpu", **cfg.hyperparams)
+    assert warm_start(model, env, "ppo")["name"] == "ppo"
+    shipped = load_agent("ppo")
+    obs = np.random.default_rng(0).normal(size=(5, shipped.obs_dim))
+    ours, _ = model.policy.predict(env.normalize_obs(obs).astype(np.float32), deterministic=True)
+    np.testing.assert_allclose(np.clip(ours, -1, 1), shipped.act(obs), atol=1e-6)
+    assert env.obs_rms.count >= 1e4  # the statistics are kept, not overwritten at once
+    small = PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"net_arch": [8]})
+    with pytest.raises(AgentLoadError, match="network does not match"):
+        warm_start(small, env, "ppo")

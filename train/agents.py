@@ -241,6 +241,34 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
     return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames)
 
 
+def warm_start(model, vec_normalize, path: str | Path, count: float = 1e5) -> dict[str, Any]:
+    """Initialise a new SB3 ``model`` from an exported agent folder (``path`` or a shipped
+    name): the policy weights, and the observation statistics of ``vec_normalize`` (given
+    the weight of ``count`` samples, so that training refines them instead of replacing
+    them at once). The folder must have the model's algorithm, network and input size;
+    anything else is an :class:`AgentLoadError`. Returns the folder's card."""
+    folder = Path(path)
+    if not folder.is_dir() and str(path) in {**SHIPPED, **SHIPPED_MULTI}:
+        folder = AGENTS_DIR / {**SHIPPED, **SHIPPED_MULTI}[str(path)]
+    source = load_agent_dir(folder)  # verifies the card and the checksums
+    card = json.loads((folder / "card.json").read_text())
+    obs_dim = int(np.prod(model.observation_space.shape))
+    if card.get("algo") != type(model).__name__.lower() or int(card["obs_dim"]) != obs_dim:
+        raise AgentLoadError(f"{folder}: a {card.get('algo')} agent with inputs of size "
+                             f"{card['obs_dim']} cannot start a {type(model).__name__} with "
+                             f"inputs of size {obs_dim}")
+    try:
+        model.policy.load_state_dict(source.sb3_policy.state_dict())
+    except RuntimeError as err:  # another architecture
+        raise AgentLoadError(f"{folder}: network does not match the model's ({err})") from None
+    if vec_normalize is not None and source.obs_mean is not None:
+        rms = vec_normalize.obs_rms
+        rms.mean = source.obs_mean.copy()
+        rms.var = source.obs_std ** 2 - float(vec_normalize.epsilon)
+        rms.count = float(count)
+    return card
+
+
 def shipped_agents() -> list[str]:
     """Names of the single-robot agents shipped in ``agents/`` (those whose folder
     exists)."""

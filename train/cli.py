@@ -173,7 +173,8 @@ def _run_seed(args: tuple) -> dict[str, Any]:
                            n_worlds=multi["n_worlds"], hyperparams=kwargs["hyperparams"],
                            torch_threads=kwargs["torch_threads"],
                            progress_bar=kwargs["progress_bar"],
-                           checkpoint_freq=kwargs["checkpoint_freq"])
+                           checkpoint_freq=kwargs["checkpoint_freq"],
+                           init_from=multi.get("init_from"))
     return train_one(algo, seed, **kwargs)
 
 
@@ -199,14 +200,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenario", default=None, help="with --multi: the training "
                         "scenario (default procedural-multi-medium)")
     parser.add_argument("--n-worlds", type=int, default=None, help="with --multi")
+    parser.add_argument("--init-from", default=None, help="with --multi: warm-start from an "
+                        "exported agent folder or a shipped name (e.g. ppo)")
     args = parser.parse_args(argv)
     if args.multi and args.algo != "ppo":
         parser.error("--multi trains shared-parameter PPO: use --algo ppo")
     if args.multi and args.resume:
         parser.error("--resume is not supported with --multi")
-    if not args.multi and (args.scenario or args.n_worlds):
-        parser.error("--scenario and --n-worlds go with --multi (single-robot training "
-                     "uses the YAML's procedural distribution)")
+    if not args.multi and (args.scenario or args.n_worlds or args.init_from):
+        parser.error("--scenario, --n-worlds and --init-from go with --multi (single-robot "
+                     "training uses the YAML's procedural distribution)")
     seeds = args.seeds if args.seeds is not None else [args.seed]
     kwargs = dict(out=Path(args.out), timesteps=args.timesteps, hyperparams=args.hyperparams,
                   resume=args.resume, eval_freq=args.eval_freq,
@@ -214,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
                   progress_bar=not args.no_progress and len(seeds) == 1, n_envs=args.n_envs)
     if args.multi:
         kwargs["multi"] = {"scenario": args.scenario or "procedural-multi-medium",
-                           "n_worlds": args.n_worlds}
+                           "n_worlds": args.n_worlds, "init_from": args.init_from}
     jobs = [(args.algo, s, dict(kwargs)) for s in seeds]
     if args.backend == "ray":
         try:

@@ -185,7 +185,8 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
                 scenario: Any = DEFAULT_TRAIN_SCENARIO, n_worlds: int | None = None,
                 hyperparams: str | Path | None = None, torch_threads: int = 1,
                 progress_bar: bool = False, checkpoint_freq: int = 50_000,
-                env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+                env_kwargs: dict[str, Any] | None = None,
+                init_from: str | Path | None = None) -> dict[str, Any]:
     """Shared-parameter PPO on every robot of ``scenario``; writes
     ``<out_dir>/ppo_multi/seed<seed>/`` (TensorBoard logs, checkpoints,
     ``final_model.zip``, ``vecnormalize.pkl``, ``export/`` and ``run.json``) and returns
@@ -198,11 +199,13 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
     mean for ``sur-train`` (``train.cli.wrap_vec_env``: ``VecFrameStack`` after
     ``VecNormalize``; ``env_kwargs`` for the training env only); the ``env_kwargs``
     argument is merged over the file's. ``timesteps`` counts sub-env steps (parked ones
-    included; ``run.json`` gives the parked share)."""
+    included; ``run.json`` gives the parked share). ``init_from`` (an exported agent
+    folder or a shipped name, e.g. ``ppo``) warm-starts the network and the observation
+    statistics (:func:`train.agents.warm_start`)."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import CheckpointCallback
 
-    from train.agents import export_agent
+    from train.agents import export_agent, warm_start
     from train.cli import _configure_threads, _git_commit, wrap_vec_env
 
     user_numba = "NUMBA_NUM_THREADS" in os.environ
@@ -223,6 +226,11 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
     env, normalized = wrap_vec_env(raw, cfg)
     model = PPO(cfg.policy, env, seed=seed, verbose=0, device="cpu",
                 tensorboard_log=str(run_dir / "tb"), **cfg.hyperparams)
+    warm = None
+    if init_from is not None:
+        source = warm_start(model, normalized, init_from)
+        warm = {"from": str(init_from), "name": source.get("name"),
+                "timesteps": source.get("timesteps"), "commit": source.get("commit")}
     callback = CheckpointCallback(save_freq=max(checkpoint_freq // raw.num_envs, 1),
                                   save_path=str(run_dir / "checkpoints"), name_prefix="model",
                                   save_vecnormalize=True)
@@ -236,7 +244,7 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
     summary = {
         "algo": "ppo", "multi_robot": True, "shared_parameters": True, "seed": seed,
         "scenario": scenario_name, "n_robots": n_robots, "n_worlds": n_worlds,
-        "frame_stack": cfg.frame_stack, "env_kwargs": train_kwargs,
+        "frame_stack": cfg.frame_stack, "env_kwargs": train_kwargs, "warm_start": warm,
         "timesteps": int(model.num_timesteps), "parked_fraction": round(raw.parked_fraction, 4),
         "wall_time_s": round(wall, 1),
         "hyperparams_file": str(hyperparams or "train/hyperparams/ppo.yml"),
@@ -247,7 +255,8 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
         "frame_stack": cfg.frame_stack,
         "multi_robot": {"scenario": scenario_name, "n_robots": n_robots, "n_worlds": n_worlds,
-                        "shared_parameters": True, "env_kwargs": train_kwargs},
+                        "shared_parameters": True, "env_kwargs": train_kwargs,
+                        "warm_start": warm},
         "hyperparams": cfg.model_dump()})
     (run_dir / "run.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     env.close()
