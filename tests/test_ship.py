@@ -10,7 +10,7 @@ from tests.test_train import small_config
 from train.cli import main as train_main
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
 def two_seed_runs(tmp_path_factory):
     """Two tiny PPO runs (seeds 0 and 1) and two tiny shared-parameter multi-robot runs."""
     tmp = tmp_path_factory.mktemp("ship")
