@@ -93,7 +93,8 @@ class AvoidanceConfig:
     hold_range_m: float = 0.8  # ... falling to zero as the watched echo comes this near
     # look up at static obstacles and climb over low ones (baselines.vertical); None: never
     vertical: VerticalConfig | None = None
-    min_depth_m: float = 0.29  # hull centre depth kept below the surface (hull 0.27 m)
+    # hull centre depth every guided controller keeps below the surface (hull 0.27 m)
+    min_depth_m: float = 0.29
 
 
 class GuidedController(Policy):

@@ -81,7 +81,6 @@ class FCConfig:
     cruise_speed_mps: float = 0.2
     surge_kp: float = 2.0
     max_pitch_rad: float = float(np.radians(25.0))
-    min_depth_m: float = 0.29
     surface_climb_gain: float = 5.0
     guidance: GuidanceConfig = GuidanceConfig(aim_distance_m=0.6)
     avoidance: AvoidanceConfig = AvoidanceConfig(watch_moving=False)
@@ -176,7 +175,7 @@ class FCPolicy(GuidedController):
         theta_path = -elevation_of(path_dir)
         theta_d = theta_path + self.depth.evaluate(ez=dec.cross_w[:, 2])
         up = np.stack([np.cos(psi_d), np.sin(psi_d), -np.tan(theta_d)], axis=1)
-        theta_d = -elevation_of(surface_guard(up, dec.depth, cfg.min_depth_m,
+        theta_d = -elevation_of(surface_guard(up, dec.depth, self.avoidance.min_depth_m,
                                               cfg.surface_climb_gain))
         theta_d = np.clip(theta_d, -cfg.max_pitch_rad, cfg.max_pitch_rad)
         pitch = self.pitch_pd.evaluate(error=theta_d - dec.theta, rate=dec.omega_b[:, 1])

@@ -57,7 +57,6 @@ class PIDConfig:
     cruise_speed_mps: float = 0.2
     min_speed_mps: float = 0.08
     max_pitch_rad: float = float(np.radians(25.0))
-    min_depth_m: float = 0.29
     surface_climb_gain: float = 5.0
     guidance: GuidanceConfig = GuidanceConfig(ilos_gain=0.25, aim_distance_m=0.6,
                                               max_approach_rad=0.35)
@@ -111,7 +110,7 @@ class PIDPolicy(GuidedController):
         theta_d = theta_path - g.depth_kp * e_z - self._integrate(1, e_z, g.depth_ki)
         # near the surface the climb is limited like for every controller
         up = np.stack([np.cos(psi_d), np.sin(psi_d), -np.tan(theta_d)], axis=1)
-        theta_d = -elevation_of(surface_guard(up, dec.depth, cfg.min_depth_m,
+        theta_d = -elevation_of(surface_guard(up, dec.depth, self.avoidance.min_depth_m,
                                               cfg.surface_climb_gain))
         theta_d = np.clip(theta_d, -cfg.max_pitch_rad, cfg.max_pitch_rad)
         e_theta = theta_d - dec.theta

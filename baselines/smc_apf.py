@@ -110,7 +110,6 @@ class SMCAPFConfig:
     max_pitch_rad: float = float(np.radians(25.0))
     apf_gain: float = 0.005  # gamma of eq. (37), m^4 (guidance vector units)
     apf_max: float = 1.0  # bound of the repulsion vector
-    min_depth_m: float = 0.29  # hull centre depth kept below the surface (hull 0.27 m)
     surface_climb_gain: float = 5.0  # 1/m: climb share allowed per m of depth margin
     guidance: GuidanceConfig = GuidanceConfig()
     avoidance: AvoidanceConfig = AvoidanceConfig(vertical=VerticalConfig())
@@ -158,7 +157,8 @@ class SMCAPFPolicy(GuidedController):
         block["climb_speed"] = np.ones(dec.n)
         if self.vertical is not None:  # over a low obstacle: climb to its clearance height
             direction, block["climb_speed"] = self.vertical.climb(unit(direction), dec)
-        direction = surface_guard(direction, dec.depth, cfg.min_depth_m, cfg.surface_climb_gain)
+        direction = surface_guard(direction, dec.depth, self.avoidance.min_depth_m,
+                                  cfg.surface_climb_gain)
         block["nearest_m"] = dist
         return unit(direction), block, ahead
 

@@ -82,8 +82,9 @@ class VerticalConfig:
 class VerticalAvoidance:
     """Per-robot look-up probe and climb-over state (see the module docstring)."""
 
-    def __init__(self, geometry: dict, config: VerticalConfig = VerticalConfig(),
-                 min_depth_m: float = 0.29, dt_s: float = 0.1):
+    def __init__(self, geometry: dict, config: VerticalConfig, min_depth_m: float,
+                 dt_s: float = 0.1):
+        """``min_depth_m``: the controller's surface limit for the hull centre (m)."""
         self.cfg = config
         self.half = float(geometry["half_angle"])
         self.max_range = float(geometry["max_range"])
