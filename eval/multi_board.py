@@ -381,14 +381,11 @@ def tables_of(section: MultiSection) -> list[tuple[str, str | None, list[MultiRo
 
 
 def protocol_text(section: MultiSection) -> str:
-    p = section.protocol
-    seeds = ", ".join(f"{s}..{s + p['episodes'] - 1}" for s in p.get("group_seeds", []))
     return (f"Every robot of a scene is driven by the same policy, without communication "
             f"(robots see each other only through their range sensors). Suites: "
             f"`{SHIPPED_SUITE}` (the shipped multi-robot scenarios) and `{PROCEDURAL_SUITE}` "
-            f"(10 frozen held-out layouts). {p.get('name', '?')} protocol: "
-            f"{p['seed_groups']} seed groups x {p['episodes']} episodes per scenario "
-            f"(episode seeds {seeds}). Success per agent: over agent-episodes, with a 95 % "
+            f"(10 frozen held-out layouts). {tables.protocol_summary(section.protocol)}. "
+            f"Success per agent: over agent-episodes, with a 95 % "
             f"Wilson interval; all robots: episodes in which every robot succeeds (Wilson "
             f"interval); time, length and maximum error: mean [95 % bootstrap CI of the "
             f"mean] over successful agents; inter-robot collisions: robot pairs that "
@@ -428,17 +425,10 @@ def findings(section: MultiSection) -> list[str]:
         if not baselines:
             continue
         top = max(baselines, key=lambda r: r.aggregate.success_rate)
-        b_lo, b_hi = top.aggregate.success_ci95
         for r in rows:
             if r.policy not in agents:
                 continue
-            a_lo, a_hi = r.aggregate.success_ci95
-            if r.aggregate.success_rate > top.aggregate.success_rate and a_lo > b_hi:
-                verdict = "beats"
-            elif a_hi < b_lo:
-                verdict = "does not beat (worse than)"
-            else:
-                verdict = "does not clearly beat (intervals overlap)"
+            verdict = tables.beat_verdict(r.aggregate, top.aggregate)
             out.append(f"multi-robot {suite}: agent {r.policy} {verdict} the best baseline "
                        f"{top.policy}: success per agent {cell(r, 'success')} % vs "
                        f"{cell(top, 'success')} %.")

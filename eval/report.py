@@ -88,14 +88,7 @@ def findings(lb: Leaderboard) -> list[str]:
         for r in rated:
             if not is_agent(lb, r.policy):
                 continue
-            a_lo, a_hi = r.aggregate.success_ci95
-            b_lo, b_hi = top.aggregate.success_ci95
-            if r.aggregate.success_rate > top.aggregate.success_rate and a_lo > b_hi:
-                verdict = "beats"
-            elif a_hi < b_lo:
-                verdict = "does not beat (worse than)"
-            else:
-                verdict = "does not clearly beat (intervals overlap)"
+            verdict = tables.beat_verdict(r.aggregate, top.aggregate)
             out.append(f"{suite}: agent {r.policy} {verdict} the best baseline {top.policy}: "
                        f"success {_pct(r.aggregate)} vs {_pct(top.aggregate)}.")
     section = multi_board.section_of(lb)
@@ -106,9 +99,7 @@ def findings(lb: Leaderboard) -> list[str]:
 
 def protocol_text(lb: Leaderboard) -> str:
     p = lb.protocol
-    seeds = ", ".join(f"{s}..{s + p['episodes'] - 1}" for s in p.get("group_seeds", []))
-    return (f"{p.get('name', '?')} protocol: {p['seed_groups']} seed groups x "
-            f"{p['episodes']} episodes per scenario (episode seeds {seeds}); "
+    return (f"{tables.protocol_summary(p)}; "
             f"statistics: IQM with 95 % stratified percentile-bootstrap intervals "
             f"({p.get('n_resamples', '?')} resamples), success rate with a 95 % Wilson "
             f"interval; length, time and maximum error over successful episodes only "

@@ -95,3 +95,24 @@ def best_cells(aggs: Sequence, name: str, summary: bool = False) -> set[int]:
         return set()
     best = max(finite) if better == "higher" else min(finite)
     return {i for i, v in enumerate(vals) if v is not None and abs(v - best) <= 1e-12}
+
+
+def protocol_summary(protocol: dict) -> str:
+    """"<name> protocol: G seed groups x E episodes per scenario (episode seeds a..b, ...)",
+    shared by the single- and multi-robot sections."""
+    p = protocol
+    seeds = ", ".join(f"{s}..{s + p['episodes'] - 1}" for s in p.get("group_seeds", []))
+    return (f"{p.get('name', '?')} protocol: {p['seed_groups']} seed groups x "
+            f"{p['episodes']} episodes per scenario (episode seeds {seeds})")
+
+
+def beat_verdict(agent, baseline) -> str:
+    """How an agent's success compares with the best baseline's (aggregates with
+    ``success_rate`` and ``success_ci95``): "beats" only when its interval lies above."""
+    a_lo, a_hi = agent.success_ci95
+    b_lo, b_hi = baseline.success_ci95
+    if agent.success_rate > baseline.success_rate and a_lo > b_hi:
+        return "beats"
+    if a_hi < b_lo:
+        return "does not beat (worse than)"
+    return "does not clearly beat (intervals overlap)"
