@@ -44,6 +44,8 @@ import dataclasses
 
 import numpy as np
 
+from sur_gym.parameters import HULL_RADIUS_M
+
 OFF, PROBE, CHECK, OVER = 0, 1, 2, 3
 VERTICAL_MODE_NAMES = ("off", "probe", "check", "over")
 
@@ -77,6 +79,12 @@ class VerticalConfig:
     pass_margin_m: float = 1.8
     quiet_s: float = 1.0  # ... with no echo from below for this long
     over_timeout_s: float = 40.0
+
+
+def _level_nose(dec) -> np.ndarray:
+    """Unit horizontal direction [n, 2] of the surge axis (world x, y)."""
+    nose = dec.rot[:, :2, 0]
+    return nose / np.maximum(np.linalg.norm(nose, axis=1, keepdims=True), 1e-9)
 
 
 class VerticalAvoidance:
@@ -126,8 +134,7 @@ class VerticalAvoidance:
         drop = np.sin(np.clip(self.half + pitch_down, 0.05, np.pi / 2))
         height = dec.pos[:, 2] - self.z_top
         out = np.maximum(height, 0.0) / drop
-        nose = dec.rot[:, :2, 0]
-        nose = nose / np.maximum(np.linalg.norm(nose, axis=1, keepdims=True), 1e-9)
+        nose = _level_nose(dec)
         point = mount_w[:, :2] + (dec.ranges_m[:, 0] * np.cos(self.half))[:, None] * nose
         near = np.linalg.norm(point - self.edge, axis=1) < self.cfg.pass_margin_m
         return np.where((self.mode == OVER) & near, out, np.inf)
@@ -159,8 +166,7 @@ class VerticalAvoidance:
         self.r_watch = np.where(start, reading, self.r_watch)
         self.lost = np.where(start, 0, self.lost)
         self.lost_bound = np.where(start, np.nan, self.lost_bound)
-        nose = dec.rot[:, :2, 0]
-        nose = nose / np.maximum(np.linalg.norm(nose, axis=1, keepdims=True), 1e-9)
+        nose = _level_nose(dec)
         self.heading = np.where(start[:, None], nose, self.heading)
         self.start_pos = np.where(start[:, None], dec.pos[:, :2], self.start_pos)
         # probe: follow the watched echo while the heading is held; count readings without it
@@ -184,9 +190,8 @@ class VerticalAvoidance:
         checking = self.mode == CHECK
         moved = np.linalg.norm(dec.pos[:, :2] - self.start_pos, axis=1)
         expect = self.r_watch - moved
-        back = (checking & echo & held & (np.abs(reading - expect) < cfg.jump_m)
+        over = (checking & echo & held & (np.abs(reading - expect) < cfg.jump_m)
                 & (nose_up < np.radians(8.0)))
-        over = back
         failed = (((probing | checking) & ~free & (nearest_m < self.r_watch - cfg.jump_m))
                   | (probing & (self.t_mode > cfg.probe_timeout_s))
                   | (checking & (self.t_mode > cfg.check_timeout_s)))
@@ -196,13 +201,11 @@ class VerticalAvoidance:
             memory.forget_ahead(over, self.r_watch + cfg.forget_beyond_m,
                                 self.half + cfg.forget_margin_rad)
             self.z_top = np.where(over, self.lost_bound, self.z_top)
-            self.z_target = np.where(over, self.lost_bound + 0.27 + cfg.clearance_m,
+            self.z_target = np.where(over, self.lost_bound + HULL_RADIUS_M + cfg.clearance_m,
                                      self.z_target)
             # until an echo from above says more, the obstacle ends at the probed edge
-            heading = dec.rot[:, :2, 0]
-            heading = heading / np.maximum(np.linalg.norm(heading, axis=1, keepdims=True), 1e-9)
             edge = memory.mount_w[:, :2] + np.minimum(self.r_watch, self.max_range)[:, None] \
-                * heading
+                * nose
             self.far_point = np.where(over[:, None], edge, self.far_point)
             self.edge = np.where(over[:, None], edge, self.edge)
             self.quiet = np.where(over, 0.0, self.quiet)
@@ -212,9 +215,7 @@ class VerticalAvoidance:
         above = self.mode == OVER
         from_below = above & echo & (reading >= self.below_range(dec, memory.mount_w) - 0.05)
         if from_below.any():
-            heading = dec.rot[:, :2, 0]
-            heading = heading / np.maximum(np.linalg.norm(heading, axis=1, keepdims=True), 1e-9)
-            point = memory.mount_w[:, :2] + reading[:, None] * np.cos(self.half) * heading
+            point = memory.mount_w[:, :2] + reading[:, None] * np.cos(self.half) * nose
             self.far_point = np.where(from_below[:, None], point, self.far_point)
         self.quiet = np.where(from_below, 0.0, self.quiet + dt)
         past = np.linalg.norm(dec.pos[:, :2] - self.far_point, axis=1)
