@@ -287,7 +287,8 @@ class GuidedController(Policy):
 
         Returns ``course`` (the desired horizontal course, rad), ``side`` (-1/0/+1, 0 =
         no encounter), ``deflection`` (signed turn to clear every safety circle, rad),
-        ``rel``/``valid`` (the memory relative to the robot) and ``d_left``/``d_right``."""
+        ``rel``/``valid`` (the memory relative to the robot), ``d_left``/``d_right`` and
+        ``nearest_idx``/``nearest_m`` (the nearest point within the vertical band)."""
         av = self.avoidance
         course = angle_of(direction)
         rel, valid = self.memory.relative(dec)
@@ -306,9 +307,9 @@ class GuidedController(Policy):
         yielding = mode == YIELD
         holding = yielding | (mode == LOOK)
         watch_dir = self.encounter.watch_dir
+        nearest_idx, nearest_m = nearest_point(rel, valid, av.vertical_band_m)
         vmode = np.zeros(dec.n, dtype=int)
         if self.vertical is not None:
-            _, nearest_m = nearest_point(rel, valid, av.vertical_band_m)
             vmode = self.vertical.update(dec, self.memory, direction, mode == CRUISE,
                                          nearest_m, av.r_s_m)
             probing = (vmode == PROBE) | (vmode == CHECK)
@@ -318,6 +319,7 @@ class GuidedController(Policy):
                               np.where(side > 0, d_left, np.where(side < 0, -d_right, 0.0)))
         return {"course": course, "side": side, "deflection": deflection, "rel": rel,
                 "valid": valid, "d_left": d_left, "d_right": d_right, "mode": mode,
+                "nearest_idx": nearest_idx, "nearest_m": nearest_m,
                 "vertical_mode": vmode, "creep": holding | (mode == CLEAR),
                 "creep_speed": self.creep_speed(dec, mode),
                 "watch_dir": np.where((holding | (mode == CLEAR))[:, None], watch_dir,

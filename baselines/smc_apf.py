@@ -39,7 +39,7 @@ import dataclasses
 
 import numpy as np
 
-from baselines.avoidance import apf_repulsion, nearest_point
+from baselines.avoidance import apf_repulsion
 from baselines.base import register_policy
 from baselines.common import Decoded, unit, wrap
 from baselines.controller import AvoidanceConfig, GuidanceConfig, GuidedController
@@ -149,8 +149,8 @@ class SMCAPFPolicy(GuidedController):
         horiz = np.hypot(direction[:, 0], direction[:, 1])
         direction = np.stack([horiz * np.cos(course), horiz * np.sin(course),
                               direction[:, 2]], axis=1)
-        idx, dist = nearest_point(block["rel"], block["valid"], av.vertical_band_m)
-        rel_near = block["rel"][np.arange(dec.n), idx]
+        dist = block["nearest_m"]
+        rel_near = block["rel"][np.arange(dec.n), block["nearest_idx"]]
         active = (block["side"] != 0) & ~block["creep"]
         rep = apf_repulsion(rel_near, dist, cfg.apf_gain, av.r_s_m, cfg.apf_max)
         direction = unit(direction + np.where(active[:, None], rep, 0.0))
@@ -159,7 +159,6 @@ class SMCAPFPolicy(GuidedController):
             direction, block["climb_speed"] = self.vertical.climb(unit(direction), dec)
         direction = surface_guard(direction, dec.depth, self.avoidance.min_depth_m,
                                   cfg.surface_climb_gain)
-        block["nearest_m"] = dist
         return unit(direction), block, ahead
 
     def _act(self, dec: Decoded) -> np.ndarray:
