@@ -1,7 +1,8 @@
 """Where jobs run: in this process, a local process pool (default), or a Ray cluster.
 
 :func:`execute` yields :class:`eval.evaluate.JobResult` s as jobs finish, longest jobs
-started first, with a progress bar of episodes (tqdm, on stderr). Workers are separate
+started first, with a progress bar of episodes (tqdm, on stderr); :func:`run_tasks` is the
+same for any kind of task (the leaderboard's multi-robot section uses it). Workers are separate
 processes started with ``spawn`` (no fork of a process that holds numba or torch
 threads); each one limits numba and torch to one thread (:func:`eval.evaluate.
 limit_threads`), so ``workers`` is the number of cores used. A worker imports the policy
@@ -17,7 +18,8 @@ running cluster (``"auto"``, ``"ray://host:10001"``); without one a local Ray wi
 from __future__ import annotations
 
 import multiprocessing as mp
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
 
 from tqdm.auto import tqdm
 
@@ -36,28 +38,25 @@ def _describe(job: Job) -> str:
     return f"policy {job.policy!r}, {len(job.episodes)} episodes on {where}"
 
 
-def _serial(jobs: Sequence[Job]) -> Iterator[JobResult]:
-    for job in jobs:
-        yield run_job(job)
-
-
-def _pool_task(job: Job) -> tuple[Job, JobResult | None, str | None]:
+def _pool_task(args: tuple[Callable[[Any], Any], Any]) -> tuple[Any, Any, str | None]:
     """A worker's task: the result, or the error as text (raised again in the parent)."""
+    run, task = args
     try:
-        return job, worker_run_job(job), None
-    except Exception as e:  # reported with the job that failed
-        return job, None, f"{type(e).__name__}: {e}"
+        return task, run(task), None
+    except Exception as e:  # reported with the task that failed
+        return task, None, f"{type(e).__name__}: {e}"
 
 
-def _process_pool(jobs: Sequence[Job], workers: int) -> Iterator[JobResult]:
+def _process_pool(tasks: Sequence[Any], run: Callable[[Any], Any], workers: int,
+                  describe: Callable[[Any], str]) -> Iterator[tuple[Any, Any]]:
     ctx = mp.get_context("spawn")
     # Pool's context exit terminates the workers: an error or Ctrl-C does not wait for
-    # the running jobs to finish
-    with ctx.Pool(processes=min(workers, len(jobs))) as pool:
-        for job, result, error in pool.imap_unordered(_pool_task, jobs):
+    # the running tasks to finish
+    with ctx.Pool(processes=min(workers, len(tasks))) as pool:
+        for task, result, error in pool.imap_unordered(_pool_task, [(run, t) for t in tasks]):
             if error is not None:
-                raise BackendError(f"job failed: {_describe(job)}: {error}")
-            yield result
+                raise BackendError(f"job failed: {describe(task)}: {error}")
+            yield task, result
 
 
 def ray_available() -> bool:
@@ -68,7 +67,8 @@ def ray_available() -> bool:
     return True
 
 
-def _ray(jobs: Sequence[Job], workers: int, address: str | None) -> Iterator[JobResult]:
+def _ray(tasks: Sequence[Any], run: Callable[[Any], Any], workers: int, address: str | None,
+         describe: Callable[[Any], str]) -> Iterator[tuple[Any, Any]]:
     try:
         import ray
     except ImportError:
@@ -84,39 +84,53 @@ def _ray(jobs: Sequence[Job], workers: int, address: str | None) -> Iterator[Job
         else:
             ray.init(num_cpus=workers, **kwargs)
     try:
-        remote = ray.remote(num_cpus=1, max_retries=0)(worker_run_job)
-        pending = {remote.remote(job): job for job in jobs}
+        remote = ray.remote(num_cpus=1, max_retries=0)(run)
+        pending = {remote.remote(task): task for task in tasks}
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
-            job = pending.pop(done[0])
+            task = pending.pop(done[0])
             try:
-                yield ray.get(done[0])
+                yield task, ray.get(done[0])
             except Exception as e:
                 for ref in pending:
                     ray.cancel(ref)
-                raise BackendError(f"job failed on Ray: {_describe(job)}: {e}") from e
+                raise BackendError(f"job failed on Ray: {describe(task)}: {e}") from e
     finally:
         if started:
             ray.shutdown()
 
 
-def execute(jobs: Sequence[Job], backend: str = "process", workers: int = 2,
-            address: str | None = None, progress: bool = True, desc: str = "sur-eval"
-            ) -> Iterator[JobResult]:
-    """Run ``jobs``; yields results as they finish (order not defined)."""
+def run_tasks(tasks: Sequence[Any], run: Callable[[Any], Any],
+              worker_run: Callable[[Any], Any], backend: str = "process", workers: int = 2,
+              address: str | None = None, progress: bool = True, desc: str = "sur-eval",
+              describe: Callable[[Any], str] = repr) -> Iterator[tuple[Any, Any]]:
+    """Run ``tasks`` (objects with ``cost`` and ``episodes``), longest first; yields
+    ``(task, result)`` as they finish (order not defined). ``run`` computes a result in
+    this process, ``worker_run`` in a worker (a module-level function, so that a spawned
+    process or Ray can import it; it should limit its threads); ``describe`` names a
+    task in an error."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose from {', '.join(BACKENDS)}")
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
-    jobs = sorted(jobs, key=lambda j: -j.cost)
+    tasks = sorted(tasks, key=lambda t: -t.cost)
     if backend == "ray":
-        stream = _ray(jobs, workers, address)
-    elif workers == 1 or len(jobs) == 1:
-        stream = _serial(jobs)
+        stream = _ray(tasks, worker_run, workers, address, describe)
+    elif workers == 1 or len(tasks) == 1:
+        stream = ((task, run(task)) for task in tasks)
     else:
-        stream = _process_pool(jobs, workers)
-    total = sum(len(j.episodes) for j in jobs)
+        stream = _process_pool(tasks, worker_run, workers, describe)
+    total = sum(len(t.episodes) for t in tasks)
     with tqdm(total=total, unit="ep", desc=desc, disable=not progress, leave=False) as bar:
-        for result in stream:
-            bar.update(len(result.job.episodes))
-            yield result
+        for task, result in stream:
+            bar.update(len(task.episodes))
+            yield task, result
+
+
+def execute(jobs: Sequence[Job], backend: str = "process", workers: int = 2,
+            address: str | None = None, progress: bool = True, desc: str = "sur-eval"
+            ) -> Iterator[JobResult]:
+    """Run evaluation ``jobs``; yields their results as they finish (order not defined)."""
+    for _, result in run_tasks(jobs, run_job, worker_run_job, backend, workers, address,
+                               progress, desc, _describe):
+        yield result

@@ -78,8 +78,8 @@ def run_leaderboard(protocol: Protocol, policies: Sequence[str] | None = None,
                     settings: dict[str, Any] | None = None,
                     multi_suites: Sequence[str] | None = None) -> Leaderboard:
     """Evaluate ``policies`` (default: every baseline and shipped agent) on ``suites``,
-    then the multi-robot section on ``multi_suites`` (see :func:`split_suites`; it runs
-    in a local process pool whatever ``backend`` is)."""
+    then the multi-robot section on ``multi_suites`` (see :func:`split_suites`), both on
+    ``backend``."""
     start = time.perf_counter()
     baselines, agents = default_policies()
     multi_agents = shipped_multi_agents()
@@ -100,8 +100,8 @@ def run_leaderboard(protocol: Protocol, policies: Sequence[str] | None = None,
     if jobs:
         for result in execute(jobs, backend, workers, address, progress, desc="leaderboard"):
             by_key.setdefault((result.job.policy, result.job.suite), []).append(result)
-    multi = (run_multi(protocol, policies, multi_suites, workers, progress, n_resamples)
-             if multi_suites else None)
+    multi = (run_multi(protocol, policies, multi_suites, workers, progress, n_resamples,
+                       backend, address) if multi_suites else None)
     wall = time.perf_counter() - start
     run_settings = {**(settings or {}), "protocol": protocol.name, "workers": workers,
                     "backend": backend, "n_resamples": n_resamples,

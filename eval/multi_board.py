@@ -24,15 +24,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import multiprocessing as mp
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from typing import Any, Literal
 
 from pydantic import ConfigDict, Field
-from tqdm.auto import tqdm
 
 from eval import stats, tables
+from eval.backends import run_tasks
 from eval.results import Aggregate, Interval, OptFloat, _Strict, parse
 from sur_gym.scenarios import SHIPPED_MULTI_SCENARIOS
 
@@ -194,29 +193,14 @@ def run_task(task: MultiTask, worker: bool = False
     return results, time.perf_counter() - start, time.process_time() - cpu
 
 
-def _pool_task(task: MultiTask):
-    try:
-        return task, run_task(task, worker=True), None
-    except Exception as e:  # raised again in the parent, with the task
-        return task, None, f"{type(e).__name__}: {e}"
+def worker_run_task(task: MultiTask) -> tuple[list[dict[str, Any]], float, float]:
+    """:func:`run_task` in a worker process (one thread for numba and torch)."""
+    return run_task(task, worker=True)
 
 
-def _execute(tasks: Sequence[MultiTask], workers: int
-             ) -> Iterator[tuple[MultiTask, tuple[list[dict[str, Any]], float, float]]]:
-    tasks = sorted(tasks, key=lambda t: -t.cost)
-    if workers <= 1 or len(tasks) <= 1:
-        for task in tasks:
-            yield task, run_task(task)
-        return
-    from eval.backends import BackendError
-
-    with mp.get_context("spawn").Pool(processes=min(workers, len(tasks))) as pool:
-        for task, out, error in pool.imap_unordered(_pool_task, tasks):
-            if error is not None:
-                raise BackendError(f"multi-robot task failed: policy {task.policy!r}, "
-                                   f"{len(task.episodes)} episodes of suite {task.suite!r}: "
-                                   f"{error}")
-            yield task, out
+def describe_task(task: MultiTask) -> str:
+    return (f"multi-robot policy {task.policy!r}, {len(task.episodes)} episodes of suite "
+            f"{task.suite!r}")
 
 
 def _row(policy: str, suite: str, scenario: str | None, summary: dict[str, Any],
@@ -230,11 +214,13 @@ def _row(policy: str, suite: str, scenario: str | None, summary: dict[str, Any],
 
 def run_multi(protocol, policies: Sequence[str] | None = None,
               suites: Sequence[str] = tuple(MULTI_SUITES), workers: int = 2,
-              progress: bool = True, n_resamples: int = stats.N_RESAMPLES) -> MultiSection:
+              progress: bool = True, n_resamples: int = stats.N_RESAMPLES,
+              backend: str = "process", address: str | None = None) -> MultiSection:
     """Evaluate ``policies`` (default: :func:`multi_policies`) on the multi-robot
-    ``suites`` with the seeds of ``protocol`` (an :class:`eval.leaderboard.Protocol`).
-    Runs in this process with ``workers=1``, else in a local pool of spawned workers
-    (one thread each; policies must be loadable by name there)."""
+    ``suites`` with the seeds of ``protocol`` (an :class:`eval.leaderboard.Protocol`), on
+    the backend of the single-robot jobs (:func:`eval.backends.run_tasks`: this process
+    with ``workers=1``, else spawned local workers or Ray, one thread each; policies must
+    be loadable by name there)."""
     from eval.evaluate import SEED_GROUP_STRIDE
     from eval.policies import load_policy
     from sur_gym.scenarios import load_scenario
@@ -253,14 +239,12 @@ def run_multi(protocol, policies: Sequence[str] | None = None,
     collected: dict[tuple[str, str], list[dict[str, Any]]] = {}
     walls: dict[str, float] = {p: 0.0 for p in chosen}
     cpus: dict[str, float] = {p: 0.0 for p in chosen}
-    total = sum(len(t.episodes) for t in tasks)
-    with tqdm(total=total, unit="ep", desc="multi-robot", disable=not progress,
-              leave=False) as bar:
-        for task, (results, wall, cpu) in _execute(tasks, workers):
-            collected.setdefault((task.policy, task.suite), []).extend(results)
-            walls[task.policy] += wall
-            cpus[task.policy] += cpu
-            bar.update(len(task.episodes))
+    for task, (results, wall, cpu) in run_tasks(tasks, run_task, worker_run_task, backend,
+                                                workers, address, progress, "multi-robot",
+                                                describe_task):
+        collected.setdefault((task.policy, task.suite), []).extend(results)
+        walls[task.policy] += wall
+        cpus[task.policy] += cpu
     scenes = {suite: [load_scenario(spec) for spec in MULTI_SUITES[suite]] for suite in suites}
     names = {suite: [s.name for s in scenes[suite]] for suite in suites}
     robots = {s.name: s.n_robots for suite in suites for s in scenes[suite]}
@@ -283,7 +267,7 @@ def run_multi(protocol, policies: Sequence[str] | None = None,
     walls["total"] = time.perf_counter() - start
     return MultiSection(
         protocol={**dataclasses.asdict(protocol), "group_seeds": group_seeds,
-                  "n_resamples": n_resamples, "workers": workers},
+                  "n_resamples": n_resamples, "workers": workers, "backend": backend},
         suites=names, robots=robots, policies=chosen, agents=learned(chosen),
         left_out=left_out, rows=rows,
         wall_time_s={k: round(v, 1) for k, v in walls.items()},
