@@ -38,9 +38,11 @@ MAX_SLOPE = 0.27  # rise / run the robot can follow (about 15 degrees)
 
 
 @functools.cache
-def _gen(level: str, seed: int) -> Scenario:
+def _gen(level: str, seed: int, turns: str = "level") -> Scenario:
     """Cached generated scenario (frozen), shared by the tests below."""
-    return generate_procedural(level, seed)
+    if turns == "level":
+        return generate_procedural(level, seed)
+    return generate_procedural(level, np.random.default_rng([seed, 31]), turns=turns)
 
 
 def _minimal() -> dict:
@@ -533,11 +535,13 @@ def _footprint_points(s: Scenario, ob) -> list[np.ndarray]:
     return []
 
 
-@pytest.mark.parametrize("level", PROCEDURAL_LEVELS)
-def test_procedural_100_seeds_valid_and_feasible(level):
+@pytest.mark.parametrize("level,turns,n_seeds", [
+    *[(level, "level", 100) for level in PROCEDURAL_LEVELS],
+    *[(level, "one-way", 30) for level in PROCEDURAL_LEVELS]])
+def test_procedural_100_seeds_valid_and_feasible(level, turns, n_seeds):
     spec = LEVELS[level]
-    for seed in range(100):
-        s = _gen(level, seed)
+    for seed in range(n_seeds):
+        s = _gen(level, seed, turns)
         assert Scenario.model_validate(s.to_dict()) == s
         assert scenario_problems(s) == []
         statics = [o for o in s.obstacles if not o.is_moving]
@@ -650,7 +654,44 @@ def test_fixed_sources():
     assert scenario_source(_minimal()).sample(np.random.default_rng(0)).name == "user_box"
 
 
+def _bends_deg(s: Scenario) -> np.ndarray:
+    """Signed horizontal turn at each interior waypoint (deg, + = to port)."""
+    d = np.diff(s.path_array()[:, :2], axis=0)
+    heading = np.arctan2(d[:, 1], d[:, 0])
+    return np.degrees((np.diff(heading) + np.pi) % (2 * np.pi) - np.pi)
+
+
+def _off_axis(s: Scenario) -> bool:
+    """The target more than 60 deg off the direction of the first path segment."""
+    p = s.path_array()
+    first, to_target = p[1, :2] - p[0, :2], p[-1, :2] - p[0, :2]
+    return first @ to_target / np.linalg.norm(first) / np.linalg.norm(to_target) < 0.5
+
+
+def test_one_way_paths_bend_back_and_named_layouts_keep_their_turns():
+    """turns='one-way' bends every corner 50-110 deg the same way, so the target lies far
+    off the first segment's direction (where the level's own turns mostly keep it ahead);
+    the level's turns (and so every frozen ``@seed`` layout) are what the default gives."""
+    off_axis = []
+    for seed in range(30):
+        s = _gen("medium", seed, "one-way")
+        assert s.name == "procedural-medium+one-way"
+        bends = _bends_deg(s)
+        assert np.all((np.abs(bends) >= 50 - 1e-6) & (np.abs(bends) <= 110 + 1e-6)), bends
+        assert len(set(np.sign(bends))) == 1, bends
+        off_axis.append(_off_axis(s))
+    assert np.mean(off_axis) >= 0.8
+    level = [_gen("medium", seed) for seed in range(30)]
+    assert max(np.abs(_bends_deg(x)).max(initial=0) for x in level) <= 75 + 1e-6
+    assert np.mean([_off_axis(x) for x in level]) <= 0.5
+    rng_a, rng_b = np.random.default_rng(4), np.random.default_rng(4)
+    assert generate_procedural("hard", rng_a) == generate_procedural("hard", rng_b,
+                                                                      turns="level")
+
+
 def test_generate_procedural_bad_arguments():
+    with pytest.raises(ScenarioError, match="turn style"):
+        generate_procedural("easy", 0, turns="spiral")
     with pytest.raises(ScenarioError, match="level"):
         generate_procedural("extreme", 0)
     with pytest.raises(TypeError):

@@ -143,6 +143,11 @@ def test_tightened_layouts_are_valid_and_near_the_surface():
     again = LayoutPool({"easy": 1.0}, 6, seed=1, tight_fraction=1.0)
     assert [s.to_dict() for s in pool.pools[0]] == [s.to_dict() for s in again.pools[0]]
     assert all(s.name.endswith("+tight") for s in pool.pools[0])
+    mixed = LayoutPool({"medium": 1.0}, 40, seed=1, one_way_fraction=0.5)
+    n_one_way = sum(s.name.endswith("+one-way") for s in mixed.pools[0])
+    assert 8 <= n_one_way <= 32  # binomial(40, 0.5): outside this range p < 1e-4
+    plain = LayoutPool({"medium": 1.0}, 5, seed=1)
+    assert not any("+one-way" in s.name for s in plain.pools[0])
 
 
 def test_frame_stacked_agent_sees_what_vecframestack_gave_it_in_training(tmp_path):
@@ -183,6 +188,36 @@ def test_frame_stacked_agent_sees_what_vecframestack_gave_it_in_training(tmp_pat
             ended = True
             policy.reset(raw, mask=dones)
     assert ended
+
+
+def test_single_robot_init_from_starts_at_the_shipped_agent_and_resume_keeps_the_record(
+        tmp_path):
+    """`sur-train --algo ppo --init-from ppo`: the run starts from the shipped weights (its
+    first checkpoint is close to them, not to a fresh network), and the warm-start record
+    survives a resume."""
+    import torch
+
+    path = tmp_path / "ppo.yml"
+    cfg_text = Path("train/hyperparams/ppo.yml").read_text()
+    cfg_text = cfg_text.replace("n_envs: 16", "n_envs: 4").replace(
+        "n_steps: 256", "n_steps: 32").replace("batch_size: 512", "batch_size: 64").replace(
+        "n_epochs: 10", "n_epochs: 1").replace("pool_size: 300", "pool_size: 3")
+    path.write_text(cfg_text)
+    args = ["--algo", "ppo", "--hyperparams", str(path), "--out", str(tmp_path / "runs"),
+            "--eval-freq", "128", "--checkpoint-freq", "128", "--no-progress",
+            "--init-from", "ppo"]
+    assert train_main([*args, "--timesteps", "128"]) == 0
+    run = tmp_path / "runs" / "ppo" / "seed0"
+    shipped = torch.load(Path("agents/ppo-v0/policy.pt"), weights_only=True)
+    ours = torch.load(run / "export" / "policy.pt", weights_only=True)
+    key = "mlp_extractor.policy_net.0.weight"
+    moved = (ours[key] - shipped[key]).abs().max().item()
+    assert moved < 0.05 * shipped[key].abs().max().item()  # fine-tuned, not re-initialised
+    assert json.loads((run / "run.json").read_text())["warm_start"]["name"] == "ppo"
+    assert train_main([*args, "--timesteps", "256", "--resume"]) == 0
+    summary = json.loads((run / "run.json").read_text())
+    assert summary["resumed_from_steps"] == 128 and summary["warm_start"]["name"] == "ppo"
+    assert json.loads((run / "export" / "card.json").read_text())["warm_start"]["name"] == "ppo"
 
 
 def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():

@@ -69,15 +69,18 @@ def _latest_checkpoint(run_dir: Path) -> tuple[Path, int] | None:
 def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
               hyperparams: str | None = None, resume: bool = False, eval_freq: int = 50_000,
               checkpoint_freq: int = 50_000, torch_threads: int = 1,
-              progress_bar: bool = True, n_envs: int | None = None) -> dict[str, Any]:
-    """Train (or resume) one seed; returns the run summary also written to run.json."""
+              progress_bar: bool = True, n_envs: int | None = None,
+              init_from: str | Path | None = None) -> dict[str, Any]:
+    """Train (or resume) one seed; returns the run summary also written to run.json.
+    ``init_from`` (an exported agent folder or a shipped name) warm-starts a fresh run's
+    weights and observation statistics (:func:`train.agents.warm_start`)."""
     _configure_threads(torch_threads)
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize
 
     import sur_gym  # noqa: F401
-    from train.agents import export_agent
+    from train.agents import export_agent, warm_start
     from train.config import load_config
     from train.distribution import LayoutPool
     from train.vec_env import SURVecEnv
@@ -88,7 +91,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     run_dir = Path(out) / algo / f"seed{seed}"
     run_dir.mkdir(parents=True, exist_ok=True)
     source = LayoutPool(cfg.distribution.levels, cfg.distribution.pool_size, seed,
-                        cfg.distribution.tight_fraction)
+                        cfg.distribution.tight_fraction, cfg.distribution.one_way_fraction)
     env = VecMonitor(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs))
     eval_env = VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO))
     cls = {"ppo": PPO, "sac": SAC}[algo]
@@ -109,6 +112,14 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     else:
         model = cls(cfg.policy, env, seed=seed, verbose=0, device="cpu",
                     tensorboard_log=str(run_dir / "tb"), **cfg.hyperparams)
+    # a resumed run keeps the record of the agent it was warm-started from
+    warm_file = run_dir / "warm_start.json"
+    warm = json.loads(warm_file.read_text()) if warm_file.is_file() else None
+    if init_from is not None and checkpoint is None:
+        card = warm_start(model, normalized, init_from)
+        warm = {"from": str(init_from), "name": card.get("name"),
+                "timesteps": card.get("timesteps"), "commit": card.get("commit")}
+        warm_file.write_text(json.dumps(warm, indent=2) + "\n")
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                             clip_obs=cfg.normalize.clip_obs)
     if cfg.frame_stack > 1:
@@ -133,14 +144,14 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
         "algo": algo, "seed": seed, "timesteps": int(model.num_timesteps),
         "resumed_from_steps": done_steps, "wall_time_s": round(wall, 1), "n_envs": n_envs,
         "hyperparams_file": str(hyperparams or f"train/hyperparams/{algo}.yml"),
-        "config": cfg.model_dump(), "commit": _git_commit(),
+        "config": cfg.model_dump(), "commit": _git_commit(), "warm_start": warm,
         "held_out_eval": {"scenario": EVAL_SCENARIO, "seed": EVAL_SEED,
                           "episodes": EVAL_EPISODES},
     }
     export_agent(model, normalized, run_dir / "export", {
         "name": algo, "version": "0", "seed": seed, "timesteps": int(model.num_timesteps),
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
-        "frame_stack": cfg.frame_stack, "hyperparams": cfg.model_dump()})
+        "frame_stack": cfg.frame_stack, "hyperparams": cfg.model_dump(), "warm_start": warm})
     (run_dir / "run.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     env.close()
     eval_env.close()
@@ -200,21 +211,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenario", default=None, help="with --multi: the training "
                         "scenario (default procedural-multi-medium)")
     parser.add_argument("--n-worlds", type=int, default=None, help="with --multi")
-    parser.add_argument("--init-from", default=None, help="with --multi: warm-start from an "
+    parser.add_argument("--init-from", default=None, help="warm-start a fresh run from an "
                         "exported agent folder or a shipped name (e.g. ppo)")
     args = parser.parse_args(argv)
     if args.multi and args.algo != "ppo":
         parser.error("--multi trains shared-parameter PPO: use --algo ppo")
     if args.multi and args.resume:
         parser.error("--resume is not supported with --multi")
-    if not args.multi and (args.scenario or args.n_worlds or args.init_from):
-        parser.error("--scenario, --n-worlds and --init-from go with --multi (single-robot "
-                     "training uses the YAML's procedural distribution)")
+    if not args.multi and (args.scenario or args.n_worlds):
+        parser.error("--scenario and --n-worlds go with --multi (single-robot training uses "
+                     "the YAML's procedural distribution)")
     seeds = args.seeds if args.seeds is not None else [args.seed]
     kwargs = dict(out=Path(args.out), timesteps=args.timesteps, hyperparams=args.hyperparams,
                   resume=args.resume, eval_freq=args.eval_freq,
                   checkpoint_freq=args.checkpoint_freq, torch_threads=args.torch_threads,
                   progress_bar=not args.no_progress and len(seeds) == 1, n_envs=args.n_envs)
+    if not args.multi:
+        kwargs["init_from"] = args.init_from
     if args.multi:
         kwargs["multi"] = {"scenario": args.scenario or "procedural-multi-medium",
                            "n_worlds": args.n_worlds, "init_from": args.init_from}

@@ -34,6 +34,9 @@ class DistributionSpec(_Model):
     pool_size: int = Field(300, ge=1)
     # fraction of layouts moved next to the surface and walled in (train.distribution)
     tight_fraction: float = Field(0.0, ge=0.0, le=1.0)
+    # fraction of layouts whose path bends back on itself (every turn the same way), so
+    # that the direction to the target is not a shortcut along the path
+    one_way_fraction: float = Field(0.0, ge=0.0, le=1.0)
 
 
 class TrainConfig(_Model):

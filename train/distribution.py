@@ -70,11 +70,12 @@ def tighten(scenario: Scenario, rng: np.random.Generator) -> Scenario:
 
 
 class LayoutPool(ScenarioSource):
-    """``pool_size`` layouts per level; a fraction ``tight_fraction`` of them passed
-    through :func:`tighten`."""
+    """``pool_size`` layouts per level; a fraction ``one_way_fraction`` of them drawn with
+    paths that bend back on themselves (``generate_procedural(turns="one-way")``), and a
+    fraction ``tight_fraction`` passed through :func:`tighten`."""
 
     def __init__(self, levels: dict[str, float], pool_size: int, seed: int,
-                 tight_fraction: float = 0.0):
+                 tight_fraction: float = 0.0, one_way_fraction: float = 0.0):
         names = sorted(levels)
         weights = np.array([float(levels[k]) for k in names])
         if len(names) == 0 or (weights < 0).any() or weights.sum() <= 0:
@@ -88,7 +89,9 @@ class LayoutPool(ScenarioSource):
         for level, w in zip(names, self.weights):
             pool = []
             for _ in range(pool_size if w > 0 else 0):
-                layout = generate_procedural(level, rng)
+                # no extra draw at 0: pools of configurations without the option unchanged
+                one_way = one_way_fraction > 0 and rng.uniform() < one_way_fraction
+                layout = generate_procedural(level, rng, turns="one-way" if one_way else "level")
                 if rng.uniform() < tight_fraction:
                     layout = tighten(layout, rng)
                 pool.append(layout)

@@ -280,11 +280,15 @@ class _Item:
 
 
 _END_MARGIN_M = 0.9  # arc length kept free at both ends (plus the obstacle's half-width)
+#: Path turn styles: the level's own (table above) or every bend the same way.
+TURN_STYLES: tuple[str, ...] = ("level", "one-way")
+_ONE_WAY_TURN_RAD = (math.radians(50), math.radians(110))
 
 
 class _Layout:
-    def __init__(self, level: str, spec: LevelSpec, rng: np.random.Generator):
-        self.level, self.spec, self.rng = level, spec, rng
+    def __init__(self, level: str, spec: LevelSpec, rng: np.random.Generator,
+                 turns: str = "level"):
+        self.level, self.spec, self.rng, self.turns = level, spec, rng, turns
         sx, sy, sz = spec.box_m
         self.lo = np.array([0.0, 0.0, -sz])
         self.hi = np.array([sx, sy, 0.0])
@@ -313,13 +317,19 @@ class _Layout:
             slopes, dive = self._slopes(n)
             points = [start]
             turn_sign = 1.0 if rng.random() < 0.5 else -1.0
+            one_way = self.turns == "one-way"
             for k in range(n):
-                if self.level == "hard" and k > 0:
+                if self.level == "hard" and k > 0 and not one_way:
                     turn_sign = -turn_sign  # zig-zag: alternate the turns
                 for tries in range(_MAX_SEGMENT_ATTEMPTS):
                     turn = 0.0
                     if k > 0:
-                        if self.level == "hard":
+                        if one_way:
+                            # every bend the same way: the path bends back (U-turns,
+                            # spirals), so the target can lie beside or behind the start;
+                            # no folding the other way (a failed path is drawn again)
+                            turn = turn_sign * rng.uniform(*_ONE_WAY_TURN_RAD)
+                        elif self.level == "hard":
                             # alternate; fold the other way if the region forces it
                             sign = turn_sign if tries < _MAX_SEGMENT_ATTEMPTS // 2 else -turn_sign
                             turn = sign * rng.uniform(math.radians(40), math.radians(90))
@@ -660,13 +670,23 @@ def _as_rng(seed_or_rng: Any) -> tuple[np.random.Generator, int | None]:
     return np.random.default_rng(int(seed_or_rng)), int(seed_or_rng)
 
 
-def generate_procedural(level: str, seed_or_rng: int | np.random.Generator) -> Scenario:
+def generate_procedural(level: str, seed_or_rng: int | np.random.Generator,
+                        turns: str = "level") -> Scenario:
     """A valid scenario of difficulty ``level`` drawn from a seed or from a Generator.
 
     With an int seed the result is deterministic and named ``procedural-<level>@<seed>``
     (which :func:`sur_gym.scenarios.load_scenario` accepts); with a Generator, only that
     generator is used and the name is ``procedural-<level>``.
+
+    ``turns="one-way"`` (a training-distribution option; the named ``@<seed>`` layouts
+    always use the level's turns) makes every bend of the path turn the same way by
+    50-110 deg, so paths bend back on themselves as the paper's pool path does; the
+    result is named ``procedural-<level>+one-way``.
     """
+    if turns not in TURN_STYLES:
+        from sur_gym.scenarios import ScenarioError
+
+        raise ScenarioError(f"unknown turn style {turns!r}: use one of {', '.join(TURN_STYLES)}")
     if level not in LEVELS:
         from sur_gym.scenarios import ScenarioError
 
@@ -676,10 +696,12 @@ def generate_procedural(level: str, seed_or_rng: int | np.random.Generator) -> S
     spec = LEVELS[level]
     rng, seed = _as_rng(seed_or_rng)
     name = f"procedural-{level}" + (f"@{seed}" if seed is not None else "")
+    if turns != "level":
+        name += f"+{turns}"
     n_static = int(rng.integers(spec.n_static[0], spec.n_static[1] + 1))
     n_moving = int(rng.integers(spec.n_moving[0], spec.n_moving[1] + 1))
     for _ in range(_MAX_LAYOUT_ATTEMPTS):
-        layout = _Layout(level, spec, rng)
+        layout = _Layout(level, spec, rng, turns)
         try:
             layout.draw_path(_min_path_length(n_static, n_moving))
             layout.place_obstacles(n_static, n_moving)
