@@ -89,6 +89,17 @@ def test_sb3_zip_needs_the_trust_flag_and_corrupt_files_are_named(tmp_path):
         load_agent_file(run / "final_model.zip")
     assert load_agent_file(run / "final_model.zip", trust=True).act(np.zeros((1, 28))).shape \
         == (1, 3)
+    # a checkpoint reads the observation statistics saved with it, not the final ones
+    import pickle
+
+    ckpt = run / "checkpoints" / "model_128_steps.zip"
+    with (run / "checkpoints" / "model_vecnormalize_128_steps.pkl").open("rb") as f:
+        saved = pickle.load(f).obs_rms
+    np.testing.assert_allclose(load_agent_file(ckpt, trust=True).obs_mean, saved.mean)
+    with (run / "vecnormalize.pkl").open("rb") as f:
+        final = pickle.load(f).obs_rms
+    np.testing.assert_allclose(load_agent_file(run / "final_model.zip", trust=True).obs_mean,
+                               final.mean)
     bad = tmp_path / "bad.zip"
     bad.write_bytes(b"not a zip")
     with pytest.raises(AgentLoadError, match="bad.zip"):

@@ -228,8 +228,11 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
         raise AgentLoadError(f"{path}: SB3 could not load it ({err})") from None
     mean = var = None
     clip, eps = 10.0, 1e-8
-    for candidate in (path.with_name("vecnormalize.pkl"),
-                      path.with_name(path.stem.replace("model", "vecnormalize") + ".pkl")):
+    # beside final_model.zip: vecnormalize.pkl; beside a checkpoint model_<n>_steps.zip
+    # (SB3's CheckpointCallback): model_vecnormalize_<n>_steps.pkl
+    for candidate in (path.with_name(path.stem.replace("model_", "model_vecnormalize_", 1)
+                                     + ".pkl"),
+                      path.with_name("vecnormalize.pkl")):
         if candidate.is_file():
             with candidate.open("rb") as f:
                 vn = pickle.load(f)  # trusted with the model
