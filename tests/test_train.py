@@ -252,3 +252,59 @@ def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():
     small = PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"net_arch": [8]})
     with pytest.raises(AgentLoadError, match="network does not match"):
         warm_start(small, env, "ppo")
+
+
+def test_heading_shaping_charges_one_minus_cos_of_the_heading_error_per_second():
+    """Pointing along the path costs nothing, pointing back 2 w per second; at the end of
+    an episode the terminal observation (not the next episode's first) gives the angle."""
+    from gymnasium import spaces
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from sur_gym.world import observation_layout
+    from train.shaping import HeadingShaping
+
+    tx = observation_layout(1)["path_tangent_body"].start
+    dim = observation_layout(1)["sensor_range"].stop
+
+    class Scripted(VecEnv):
+        def __init__(self):
+            super().__init__(3, spaces.Box(-np.inf, np.inf, (dim,), np.float32),
+                             spaces.Box(-1, 1, (3,), np.float32))
+
+        def reset(self):
+            return np.zeros((3, dim), np.float32)
+
+        def step_async(self, actions):
+            pass
+
+        def step_wait(self):
+            obs = np.zeros((3, dim), np.float32)
+            obs[:, tx] = [1.0, -1.0, 1.0]  # along, backwards, a fresh episode's first
+            terminal = np.zeros(dim, np.float32)
+            terminal[tx] = 0.0  # the robot ended its episode at 90 degrees
+            infos = [{}, {}, {"terminal_observation": terminal}]
+            return obs, np.full(3, 0.5, np.float32), np.array([False, False, True]), infos
+
+        def close(self):
+            pass
+
+        def get_attr(self, name, indices=None):
+            return [None] * 3
+
+        def set_attr(self, name, value, indices=None):
+            pass
+
+        def env_method(self, name, *args, indices=None, **kwargs):
+            return [None] * 3
+
+        def env_is_wrapped(self, wrapper_class, indices=None):
+            return [False] * 3
+
+    env = HeadingShaping(Scripted(), heading_per_s=2.0, dt_s=0.1)
+    env.reset()
+    env.step_async(np.zeros((3, 3)))
+    _, rewards, _, _ = env.step_wait()
+    np.testing.assert_allclose(rewards, [0.5, 0.5 - 2.0 * 2.0 * 0.1, 0.5 - 2.0 * 1.0 * 0.1],
+                               rtol=1e-6)
+    with pytest.raises(ValueError, match="heading_per_s"):
+        HeadingShaping(Scripted(), heading_per_s=-1.0)

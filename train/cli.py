@@ -83,6 +83,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     from train.agents import export_agent, warm_start
     from train.config import load_config
     from train.distribution import LayoutPool
+    from train.shaping import HeadingShaping
     from train.vec_env import SURVecEnv
 
     cfg = load_config(algo, hyperparams)
@@ -93,6 +94,9 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     source = LayoutPool(cfg.distribution.levels, cfg.distribution.pool_size, seed,
                         cfg.distribution.tight_fraction, cfg.distribution.one_way_fraction)
     env = VecMonitor(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs))
+    if cfg.shaping.heading_per_s > 0:  # after VecMonitor: episode returns stay the env's
+        env = HeadingShaping(env, cfg.shaping.heading_per_s,
+                             dt_s=cfg.env_kwargs.get("dt_s", 0.1))
     eval_env = VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO))
     cls = {"ppo": PPO, "sac": SAC}[algo]
     checkpoint = _latest_checkpoint(run_dir) if resume else None

@@ -39,6 +39,13 @@ class DistributionSpec(_Model):
     one_way_fraction: float = Field(0.0, ge=0.0, le=1.0)
 
 
+class ShapingSpec(_Model):
+    """Training-only reward terms (train/shaping.py); 0 turns a term off."""
+
+    # per second at 90 deg between the nose and the path tangent (1 - cos of the angle)
+    heading_per_s: float = Field(0.0, ge=0.0)
+
+
 class TrainConfig(_Model):
     policy: str = "MlpPolicy"
     n_envs: int = Field(16, ge=1)
@@ -51,6 +58,8 @@ class TrainConfig(_Model):
     # keyword arguments of the training env (e.g. reward shaping: safety_band_m); the
     # env validates them. The held-out evaluation always uses the env's defaults.
     env_kwargs: dict[str, Any] = {}
+    # training-only reward shaping added to the env's reward (train/shaping.py)
+    shaping: ShapingSpec = ShapingSpec()
     hyperparams: dict[str, Any] = {}
 
 
