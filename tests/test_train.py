@@ -203,14 +203,14 @@ def test_frame_stacked_agent_sees_what_vecframestack_gave_it_in_training(tmp_pat
 
 def test_single_robot_init_from_starts_at_the_shipped_agent_and_resume_keeps_the_record(
         tmp_path):
-    """`sur-train --algo ppo --init-from ppo`: the run starts from the shipped weights (its
-    first checkpoint is close to them, not to a fresh network), and the warm-start record
-    survives a resume."""
+    """`sur-train --algo ppo --init-from ppo` (with heading shaping and the held-out
+    evaluation on): the run starts from the shipped weights (its first checkpoint is close
+    to them, not to a fresh network), and the warm-start record survives a resume."""
     import torch
 
     path = tmp_path / "ppo.yml"
     cfg_text = Path("train/hyperparams/ppo.yml").read_text()
-    cfg_text = cfg_text.replace("n_envs: 16", "n_envs: 4").replace(
+    cfg_text = cfg_text.replace("n_envs: 16", "n_envs: 4\n  shaping: {heading_per_s: 1.0}").replace(
         "n_steps: 256", "n_steps: 32").replace("batch_size: 512", "batch_size: 64").replace(
         "n_epochs: 10", "n_epochs: 1").replace("pool_size: 300", "pool_size: 3")
     path.write_text(cfg_text)

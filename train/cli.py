@@ -93,11 +93,17 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     run_dir.mkdir(parents=True, exist_ok=True)
     source = LayoutPool(cfg.distribution.levels, cfg.distribution.pool_size, seed,
                         cfg.distribution.tight_fraction, cfg.distribution.one_way_fraction)
-    env = VecMonitor(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs))
-    if cfg.shaping.heading_per_s > 0:  # after VecMonitor: episode returns stay the env's
-        env = HeadingShaping(env, cfg.shaping.heading_per_s,
-                             dt_s=cfg.env_kwargs.get("dt_s", 0.1))
-    eval_env = VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO))
+
+    def shaped(venv):  # after VecMonitor: logged episode returns stay the env's own
+        if cfg.shaping.heading_per_s > 0:
+            return HeadingShaping(venv, cfg.shaping.heading_per_s,
+                                  dt_s=cfg.env_kwargs.get("dt_s", 0.1))
+        return venv
+
+    env = shaped(VecMonitor(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs)))
+    # the held-out env has the same wrapper chain (SB3 copies the VecNormalize statistics
+    # along matching chains); its success and VecMonitor returns are the env's own
+    eval_env = shaped(VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO)))
     cls = {"ppo": PPO, "sac": SAC}[algo]
     checkpoint = _latest_checkpoint(run_dir) if resume else None
     if resume and checkpoint is None:
