@@ -308,3 +308,75 @@ def test_heading_shaping_charges_one_minus_cos_of_the_heading_error_per_second()
                                rtol=1e-6)
     with pytest.raises(ValueError, match="heading_per_s"):
         HeadingShaping(Scripted(), heading_per_s=-1.0)
+
+
+def test_action_repeat_holds_each_robots_action_and_is_the_training_envs_motion():
+    """An agent trained at an m-times longer control period chooses on a robot's first
+    step after reset and every m-th step after, holding the action in between; the env
+    that trains it (dt m x 0.1 s in m substeps) moves the robot exactly as m held 0.1 s
+    steps do."""
+    import gymnasium as gym
+    from gymnasium import spaces
+
+    import sur_gym  # noqa: F401
+    from train.agents import SB3Policy
+    from train.config import BASE_DT_S, control_kwargs
+
+    class Counting:  # stands in for an SB3 policy: action = how often it was asked
+        observation_space = spaces.Box(-np.inf, np.inf, (28,), np.float32)
+
+        def __init__(self):
+            self.calls = 0
+
+        def predict(self, x, deterministic=True):
+            self.calls += 1
+            return np.full((len(x), 3), self.calls / 10.0), None
+
+    policy = SB3Policy(Counting(), None, None, action_repeat=3)
+    obs = np.zeros((2, 28))
+    policy.reset(obs)
+    seen = [policy.act(obs)[:, 0].tolist() for _ in range(4)]
+    assert seen == [[0.1, 0.1], [0.1, 0.1], [0.1, 0.1], [0.2, 0.2]]
+    policy.reset(obs, mask=np.array([False, True]))  # robot 1 starts a new episode
+    assert policy.act(obs)[:, 0].tolist() == [0.2, 0.3]
+    with pytest.raises(AgentLoadError, match="frame_stack"):
+        SB3Policy(Counting(), None, None, action_repeat=2, frame_stack=2)
+
+    cfg = load_config("sac").model_copy(update={"action_repeat": 4})
+    assert control_kwargs(cfg) == {"dt_s": 4 * BASE_DT_S, "substeps": 4}
+    action = np.array([1.0, 0.3, -0.2], np.float32)
+    fine = gym.make("SUR-Obstacles-v0", scenario="table3")
+    coarse = gym.make("SUR-Obstacles-v0", scenario="table3", **control_kwargs(cfg))
+    fine.reset(seed=0)
+    coarse.reset(seed=0)
+    for _ in range(8):
+        fine_info = fine.step(action)[4]
+    for _ in range(2):
+        coarse_info = coarse.step(action)[4]
+    np.testing.assert_array_equal(fine_info["position"], coarse_info["position"])
+    np.testing.assert_array_equal(fine_info["velocity"], coarse_info["velocity"])
+
+
+def test_action_repeat_config_errors_name_the_conflict(tmp_path):
+    path = tmp_path / "sac.yml"
+    base = Path("train/hyperparams/sac.yml").read_text()
+    path.write_text(base.replace("  n_envs: 8\n", "  n_envs: 8\n  action_repeat: 4\n"
+                                 "  env_kwargs: {dt_s: 0.2}\n"))
+    with pytest.raises(ConfigError, match="action_repeat sets the control period"):
+        load_config("sac", path)
+    path.write_text(base.replace("  n_envs: 8\n", "  n_envs: 8\n  action_repeat: 0\n"))
+    with pytest.raises(ConfigError, match="action_repeat"):
+        load_config("sac", path)
+
+
+def test_an_action_repeat_run_exports_agents_that_hold_their_actions(tmp_path):
+    path = small_config(tmp_path, "sac")
+    path.write_text(path.read_text().replace("  n_envs: 4\n", "  n_envs: 4\n  action_repeat: 2\n"))
+    assert train_main(["--algo", "sac", "--hyperparams", str(path), "--out",
+                       str(tmp_path / "runs"), "--eval-freq", "128", "--checkpoint-freq",
+                       "128", "--no-progress", "--timesteps", "256"]) == 0
+    run = tmp_path / "runs" / "sac" / "seed0"
+    assert load_agent_dir(run / "export").action_repeat == 2
+    assert load_agent_file(run / "final_model.zip", trust=True).action_repeat == 2
+    assert load_agent_file(run / "checkpoints" / "model_128_steps.zip",
+                           trust=True).action_repeat == 2

@@ -47,12 +47,23 @@ class SB3Policy(Policy):
 
     With ``frame_stack`` k > 1 the network sees the last k normalised observations, newest
     last, as SB3's ``VecFrameStack`` gave them in training: ``reset`` clears a robot's
-    history to zeros, so its first observation is preceded by k - 1 zero frames."""
+    history to zeros, so its first observation is preceded by k - 1 zero frames.
+
+    With ``action_repeat`` m > 1 (an agent trained at an m times longer control period) a
+    robot's action is chosen on its first step after ``reset`` and every m-th step after
+    that, and held in between, as the training env held it."""
 
     def __init__(self, sb3_policy, obs_mean: np.ndarray | None, obs_var: np.ndarray | None,
                  clip_obs: float = 10.0, epsilon: float = 1e-8, name: str = "agent",
-                 version: str = "0", n_beams: int = 1, frame_stack: int = 1):
+                 version: str = "0", n_beams: int = 1, frame_stack: int = 1,
+                 action_repeat: int = 1):
         super().__init__(n_beams)
+        self.action_repeat = int(action_repeat)
+        if self.action_repeat < 1 or (self.action_repeat > 1 and int(frame_stack) > 1):
+            raise AgentLoadError(f"{name}: action_repeat must be >= 1 and cannot be combined "
+                                 f"with frame_stack, got {action_repeat} and {frame_stack}")
+        self._held = np.zeros((0, 3))
+        self._age = np.zeros(0, dtype=np.int64)  # steps since each robot's action was chosen
         self.name, self.version = name, version
         self.sb3_policy = sb3_policy
         self.obs_mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
@@ -77,6 +88,9 @@ class SB3Policy(Policy):
             self._history = np.zeros((n, self.frame_stack, self.obs_dim), dtype=np.float32)
             self._fresh = np.zeros(n, dtype=bool)
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+        if self._age.shape[0] != n:
+            self._held, self._age = np.zeros((n, 3)), np.zeros(n, dtype=np.int64)
+        self._age[mask] = 0  # choose a new action on the next step
         self._history[mask] = 0.0
         self._history[mask, -1] = self.normalise(obs[mask])
         self._fresh[mask] = True
@@ -103,8 +117,21 @@ class SB3Policy(Policy):
         net_input = self.normalise(obs)
         if self.frame_stack > 1:
             net_input = self._stacked(net_input)
+        if self.action_repeat > 1:
+            n = len(obs)
+            if self._age.shape[0] != n:  # act() without reset(): every robot starts now
+                self._held, self._age = np.zeros((n, 3)), np.zeros(n, dtype=np.int64)
+            choose = self._age % self.action_repeat == 0
+            if choose.any():
+                self._held[choose] = self._predict(net_input[choose])
+            self._age += 1
+            return self._held.copy()
+        return self._predict(net_input)
+
+    def _predict(self, net_input: np.ndarray) -> np.ndarray:
         actions, _ = self.sb3_policy.predict(net_input, deterministic=True)
-        return np.clip(np.asarray(actions, dtype=np.float64).reshape(len(obs), 3), -1.0, 1.0)
+        return np.clip(np.asarray(actions, dtype=np.float64).reshape(len(net_input), 3),
+                       -1.0, 1.0)
 
 
 # ----- export / load of the safe folder format ---------------------------------------------
@@ -195,7 +222,8 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
     return SB3Policy(policy, mean, var, float(norm["clip_obs"]), float(norm["epsilon"]),
                      name=name or card.get("name", path.name),
                      version=str(card.get("version", "0")),
-                     frame_stack=int(card.get("frame_stack", 1)))
+                     frame_stack=int(card.get("frame_stack", 1)),
+                     action_repeat=int(card.get("action_repeat", 1)))
 
 
 def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
@@ -241,7 +269,14 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
     # a stacked model's input is a whole number of single observations
     frames = max(1, int(np.prod(model.observation_space.shape)) // observation_layout(1)[
         "sensor_range"].stop)
-    return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames)
+    # the run's control period, from the run folder (final_model.zip or checkpoints/)
+    repeat = 1
+    for io_file in (path.with_name("agent_io.json"), path.parent.parent / "agent_io.json"):
+        if io_file.is_file():
+            repeat = int(json.loads(io_file.read_text()).get("action_repeat", 1))
+            break
+    return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames,
+                     action_repeat=repeat)
 
 
 def warm_start(model, vec_normalize, path: str | Path, count: float = 1e5) -> dict[str, Any]:

@@ -81,7 +81,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
 
     import sur_gym  # noqa: F401
     from train.agents import export_agent, warm_start
-    from train.config import load_config
+    from train.config import control_kwargs, load_config
     from train.distribution import LayoutPool
     from train.shaping import HeadingShaping
     from train.vec_env import SURVecEnv
@@ -93,17 +93,22 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     run_dir.mkdir(parents=True, exist_ok=True)
     source = LayoutPool(cfg.distribution.levels, cfg.distribution.pool_size, seed,
                         cfg.distribution.tight_fraction, cfg.distribution.one_way_fraction)
+    control = control_kwargs(cfg)  # the policy's control period (action_repeat)
+    step_s = control.get("dt_s", cfg.env_kwargs.get("dt_s", 0.1))
 
     def shaped(venv):  # after VecMonitor: logged episode returns stay the env's own
         if cfg.shaping.heading_per_s > 0:
-            return HeadingShaping(venv, cfg.shaping.heading_per_s,
-                                  dt_s=cfg.env_kwargs.get("dt_s", 0.1))
+            return HeadingShaping(venv, cfg.shaping.heading_per_s, dt_s=step_s)
         return venv
 
-    env = shaped(VecMonitor(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs)))
+    env = shaped(VecMonitor(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs, **control)))
     # the held-out env has the same wrapper chain (SB3 copies the VecNormalize statistics
-    # along matching chains); its success and VecMonitor returns are the env's own
-    eval_env = shaped(VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO)))
+    # along matching chains) and control period; its success and VecMonitor returns are
+    # the env's own
+    eval_env = shaped(VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO, **control)))
+    # what an SB3 zip of this run needs to act like the run (read by load_agent_file)
+    (run_dir / "agent_io.json").write_text(json.dumps(
+        {"frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat}) + "\n")
     cls = {"ppo": PPO, "sac": SAC}[algo]
     checkpoint = _latest_checkpoint(run_dir) if resume else None
     if resume and checkpoint is None:
@@ -161,7 +166,8 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     export_agent(model, normalized, run_dir / "export", {
         "name": algo, "version": "0", "seed": seed, "timesteps": int(model.num_timesteps),
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
-        "frame_stack": cfg.frame_stack, "hyperparams": cfg.model_dump(), "warm_start": warm})
+        "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
+        "hyperparams": cfg.model_dump(), "warm_start": warm})
     (run_dir / "run.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     env.close()
     eval_env.close()

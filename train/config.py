@@ -55,12 +55,29 @@ class TrainConfig(_Model):
     # (SB3's VecFrameStack): a memory of the single range beam's recent readings
     frame_stack: int = Field(1, ge=1, le=64)
     distribution: DistributionSpec = DistributionSpec()
+    # the policy chooses an action every this many control steps of the env and holds it
+    # in between (frame skip). Training runs the env at a control period of
+    # action_repeat * 0.1 s with as many 0.1 s integration substeps, which is the same
+    # motion; the exported agent holds its actions itself on the 0.1 s env.
+    action_repeat: int = Field(1, ge=1, le=20)
     # keyword arguments of the training env (e.g. reward shaping: safety_band_m); the
     # env validates them. The held-out evaluation always uses the env's defaults.
     env_kwargs: dict[str, Any] = {}
     # training-only reward shaping added to the env's reward (train/shaping.py)
     shaping: ShapingSpec = ShapingSpec()
     hyperparams: dict[str, Any] = {}
+
+
+#: The env's default control period (SUR-Obstacles-v0's dt_s, the sensor's 10 Hz).
+BASE_DT_S = 0.1
+
+
+def control_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    """Env arguments for the policy's control period: ``action_repeat`` control steps of
+    0.1 s become one step of ``action_repeat * 0.1`` s integrated in as many substeps."""
+    if cfg.action_repeat == 1:
+        return {}
+    return {"dt_s": cfg.action_repeat * BASE_DT_S, "substeps": cfg.action_repeat}
 
 
 def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID) -> TrainConfig:
@@ -75,7 +92,14 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
     if not isinstance(data, dict) or env_id not in data:
         raise ConfigError(f"{path}: no block for env id {env_id!r}")
     try:
-        return TrainConfig.model_validate(data[env_id])
+        cfg = TrainConfig.model_validate(data[env_id])
     except ValidationError as err:
         lines = [f"{'.'.join(str(x) for x in e['loc'])}: {e['msg']}" for e in err.errors()]
         raise ConfigError(f"{path} [{env_id}]: " + "; ".join(lines)) from None
+    if cfg.action_repeat > 1 and {"dt_s", "substeps"} & set(cfg.env_kwargs):
+        raise ConfigError(f"{path} [{env_id}]: action_repeat sets the control period; do not "
+                          "also give env_kwargs dt_s or substeps")
+    if cfg.action_repeat > 1 and cfg.frame_stack > 1:
+        raise ConfigError(f"{path} [{env_id}]: action_repeat and frame_stack cannot be "
+                          "combined")
+    return cfg

@@ -215,6 +215,11 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
 
         numba.set_num_threads(1)
     cfg = _multi_config(hyperparams)
+    if cfg.action_repeat > 1:
+        from train.config import ConfigError
+
+        raise ConfigError("action_repeat is not supported by shared-parameter (--multi) "
+                          "training")
     total = int(timesteps or cfg.n_timesteps)
     train_kwargs = {**cfg.env_kwargs, **(env_kwargs or {})}
     n_robots = MultiRobotCore(1, scenario, **train_kwargs).n_robots
