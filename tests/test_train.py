@@ -159,6 +159,10 @@ def test_tightened_layouts_are_valid_and_near_the_surface():
     assert 8 <= n_one_way <= 32  # binomial(40, 0.5): outside this range p < 1e-4
     plain = LayoutPool({"medium": 1.0}, 5, seed=1)
     assert not any("+one-way" in s.name for s in plain.pools[0])
+    cleared = LayoutPool({"easy": 1.0}, 40, seed=1, clear_fraction=0.5)
+    empty = [s for s in cleared.pools[0] if s.name.endswith("+clear")]
+    assert 8 <= len(empty) <= 32 and all(not s.obstacles for s in empty)
+    assert all(s.obstacles for s in cleared.pools[0] if not s.name.endswith("+clear"))
 
 
 def test_frame_stacked_agent_sees_what_vecframestack_gave_it_in_training(tmp_path):

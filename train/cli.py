@@ -92,7 +92,8 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     run_dir = Path(out) / algo / f"seed{seed}"
     run_dir.mkdir(parents=True, exist_ok=True)
     source = LayoutPool(cfg.distribution.levels, cfg.distribution.pool_size, seed,
-                        cfg.distribution.tight_fraction, cfg.distribution.one_way_fraction)
+                        cfg.distribution.tight_fraction, cfg.distribution.one_way_fraction,
+                        cfg.distribution.clear_fraction)
     control = control_kwargs(cfg)  # the policy's control period (action_repeat)
     step_s = control.get("dt_s", cfg.env_kwargs.get("dt_s", 0.1))
 

@@ -37,6 +37,8 @@ class DistributionSpec(_Model):
     # fraction of layouts whose path bends back on itself (every turn the same way), so
     # that the direction to the target is not a shortcut along the path
     one_way_fraction: float = Field(0.0, ge=0.0, le=1.0)
+    # fraction of layouts with their obstacles removed (pure path tracking)
+    clear_fraction: float = Field(0.0, ge=0.0, le=1.0)
 
 
 class ShapingSpec(_Model):

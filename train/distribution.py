@@ -69,13 +69,27 @@ def tighten(scenario: Scenario, rng: np.random.Generator) -> Scenario:
         return scenario
 
 
+def clear(scenario: Scenario) -> Scenario:
+    """A copy of a layout without its obstacles: a pure path-tracking episode. A share of
+    these in the training pool lets an agent learn that following the path pays before it
+    can avoid anything: with an obstacle on every path (the generator's rule), driving
+    ahead ends in a collision (-100) within seconds, and holding still (-0.5 per second)
+    is the better return until avoidance is learned."""
+    d = copy.deepcopy(scenario.to_dict())
+    d["obstacles"] = []
+    d["name"] = scenario.name + "+clear"
+    return Scenario.model_validate(d)
+
+
 class LayoutPool(ScenarioSource):
     """``pool_size`` layouts per level; a fraction ``one_way_fraction`` of them drawn with
-    paths that bend back on themselves (``generate_procedural(turns="one-way")``), and a
-    fraction ``tight_fraction`` passed through :func:`tighten`."""
+    paths that bend back on themselves (``generate_procedural(turns="one-way")``), a
+    fraction ``tight_fraction`` passed through :func:`tighten` and a fraction
+    ``clear_fraction`` through :func:`clear`."""
 
     def __init__(self, levels: dict[str, float], pool_size: int, seed: int,
-                 tight_fraction: float = 0.0, one_way_fraction: float = 0.0):
+                 tight_fraction: float = 0.0, one_way_fraction: float = 0.0,
+                 clear_fraction: float = 0.0):
         names = sorted(levels)
         weights = np.array([float(levels[k]) for k in names])
         if len(names) == 0 or (weights < 0).any() or weights.sum() <= 0:
@@ -94,6 +108,8 @@ class LayoutPool(ScenarioSource):
                 layout = generate_procedural(level, rng, turns="one-way" if one_way else "level")
                 if rng.uniform() < tight_fraction:
                     layout = tighten(layout, rng)
+                if clear_fraction > 0 and rng.uniform() < clear_fraction:
+                    layout = clear(layout)
                 pool.append(layout)
             self.pools.append(pool)
 
