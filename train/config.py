@@ -63,7 +63,8 @@ class TrainConfig(_Model):
     # motion; the exported agent holds its actions itself on the 0.1 s env.
     action_repeat: int = Field(1, ge=1, le=20)
     # keyword arguments of the training env (e.g. reward shaping: safety_band_m); the
-    # env validates them. The held-out evaluation always uses the env's defaults.
+    # env validates them. The held-out evaluation uses the env's defaults (with the
+    # control period of action_repeat).
     env_kwargs: dict[str, Any] = {}
     # training-only reward shaping added to the env's reward (train/shaping.py)
     shaping: ShapingSpec = ShapingSpec()
