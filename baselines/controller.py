@@ -308,7 +308,6 @@ class GuidedController(Policy):
         holding = yielding | (mode == LOOK)
         watch_dir = self.encounter.watch_dir
         nearest_idx, nearest_m = nearest_point(rel, valid, av.vertical_band_m)
-        vmode = np.zeros(dec.n, dtype=int)
         if self.vertical is not None:
             vmode = self.vertical.update(dec, self.memory, direction, mode == CRUISE,
                                          nearest_m, av.r_s_m)
@@ -320,7 +319,7 @@ class GuidedController(Policy):
         return {"course": course, "side": side, "deflection": deflection, "rel": rel,
                 "valid": valid, "d_left": d_left, "d_right": d_right, "mode": mode,
                 "nearest_idx": nearest_idx, "nearest_m": nearest_m,
-                "vertical_mode": vmode, "creep": holding | (mode == CLEAR),
+                "creep": holding | (mode == CLEAR),
                 "creep_speed": self.creep_speed(dec, mode),
                 "watch_dir": np.where((holding | (mode == CLEAR))[:, None], watch_dir,
                                       direction)}

@@ -47,7 +47,6 @@ import numpy as np
 from sur_gym.parameters import HULL_RADIUS_M
 
 OFF, PROBE, CHECK, OVER = 0, 1, 2, 3
-VERTICAL_MODE_NAMES = ("off", "probe", "check", "over")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -240,7 +239,8 @@ class VerticalAvoidance:
         horiz = np.hypot(out[:, 0], out[:, 1])
         want = np.clip(cfg.climb_gain * gap, -cfg.max_climb, cfg.max_climb) * np.maximum(horiz,
                                                                                         0.3)
-        out[:, 2] = np.where(above, np.maximum(want, np.where(gap > 0, want, out[:, 2])),
-                             out[:, 2])
+        # below the target height climb as wanted; above it descend no faster than wanted
+        out[:, 2] = np.where(above & (gap > 0), want,
+                             np.where(above, np.maximum(want, out[:, 2]), out[:, 2]))
         slow = np.where(above, np.clip(1.0 - gap / cfg.slow_band_m, 0.6, 1.0), 1.0)
         return out, slow

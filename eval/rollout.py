@@ -63,18 +63,26 @@ def _scenario_key(scenario: Any) -> Any:
     return scenario if isinstance(scenario, str) else id(scenario)
 
 
+def with_sources(episodes: Sequence[tuple[Any, int]]) -> list[tuple[Any, int]]:
+    """``(scenario, seed)`` pairs with each scenario (name, path, object or procedural
+    spec) parsed and validated once into a source that every reset reuses (a file costs
+    about 20 ms)."""
+    sources: dict[Any, Any] = {}
+    out = []
+    for scenario, seed in episodes:
+        key = _scenario_key(scenario)
+        if key not in sources:
+            sources[key] = scenario_source(scenario)
+        out.append((sources[key], int(seed)))
+    return out
+
+
 class _Queue:
     """Episodes ``pairs`` run through ``n`` slots of one vector env."""
 
     def __init__(self, policy, pairs, n: int, env_kwargs: dict, keep_trajectory=None):
         self.keep = keep_trajectory or (lambda k: True)
-        # every scenario parsed and validated once (a file costs ~20 ms), reused by resets
-        sources: dict[Any, Any] = {}
-        for scenario, _ in pairs:
-            key = _scenario_key(scenario)
-            if key not in sources:
-                sources[key] = scenario_source(scenario)
-        pairs = [(sources[_scenario_key(scenario)], seed) for scenario, seed in pairs]
+        pairs = with_sources(pairs)
         self.policy, self.pairs, self.n = policy, pairs, n
         self.venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
                                  scenario=pairs[0][0], **env_kwargs)

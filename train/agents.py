@@ -62,8 +62,6 @@ class SB3Policy(Policy):
         if self.action_repeat < 1 or (self.action_repeat > 1 and int(frame_stack) > 1):
             raise AgentLoadError(f"{name}: action_repeat must be >= 1 and cannot be combined "
                                  f"with frame_stack, got {action_repeat} and {frame_stack}")
-        self._held = np.zeros((0, 3))
-        self._age = np.zeros(0, dtype=np.int64)  # steps since each robot's action was chosen
         self.name, self.version = name, version
         self.sb3_policy = sb3_policy
         self.obs_mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
@@ -78,18 +76,25 @@ class SB3Policy(Policy):
                 f"{name}: the model expects observations of size {expected}, SUR-Obstacles-v0 "
                 f"with {n_beams} beam(s) and a stack of {self.frame_stack} frame(s) gives "
                 f"{self.obs_dim * self.frame_stack}")
-        self._history = np.zeros((0, self.frame_stack, self.obs_dim), dtype=np.float32)
-        self._fresh = np.zeros(0, dtype=bool)  # the reset observation is already stacked
+        self._batch = -1  # robots the per-robot memory is sized for
+        self._fit_batch(0)
+
+    def _fit_batch(self, n: int) -> None:
+        """Per-robot memory for a batch of ``n`` robots; a new batch size starts every
+        robot afresh (also when ``act`` comes without ``reset``)."""
+        if n == self._batch:
+            return
+        self._batch = n
+        self._history = np.zeros((n, self.frame_stack, self.obs_dim), dtype=np.float32)
+        self._fresh = np.zeros(n, dtype=bool)  # the reset observation is already stacked
+        self._held = np.zeros((n, 3))  # action_repeat: the held actions ...
+        self._age = np.zeros(n, dtype=np.int64)  # ... and steps since each was chosen
 
     def reset(self, obs, infos=None, scenarios=None, mask=None) -> None:
         obs = self.check_obs(obs)
         n = len(obs)
-        if self._history.shape[0] != n:
-            self._history = np.zeros((n, self.frame_stack, self.obs_dim), dtype=np.float32)
-            self._fresh = np.zeros(n, dtype=bool)
+        self._fit_batch(n)
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
-        if self._age.shape[0] != n:
-            self._held, self._age = np.zeros((n, 3)), np.zeros(n, dtype=np.int64)
         self._age[mask] = 0  # choose a new action on the next step
         self._history[mask] = 0.0
         self._history[mask, -1] = self.normalise(obs[mask])
@@ -97,9 +102,7 @@ class SB3Policy(Policy):
 
     def _stacked(self, normalised: np.ndarray) -> np.ndarray:
         n = len(normalised)
-        if self._history.shape[0] != n:  # act() without reset(): every robot starts now
-            self._history = np.zeros((n, self.frame_stack, self.obs_dim), dtype=np.float32)
-            self._fresh = np.zeros(n, dtype=bool)
+        self._fit_batch(n)
         old = ~self._fresh
         self._history[old] = np.roll(self._history[old], -1, axis=1)
         self._history[:, -1] = normalised
@@ -118,9 +121,7 @@ class SB3Policy(Policy):
         if self.frame_stack > 1:
             net_input = self._stacked(net_input)
         if self.action_repeat > 1:
-            n = len(obs)
-            if self._age.shape[0] != n:  # act() without reset(): every robot starts now
-                self._held, self._age = np.zeros((n, 3)), np.zeros(n, dtype=np.int64)
+            self._fit_batch(len(obs))
             choose = self._age % self.action_repeat == 0
             if choose.any():
                 self._held[choose] = self._predict(net_input[choose])
@@ -284,7 +285,9 @@ def warm_start(model, vec_normalize, path: str | Path, count: float = 1e5) -> di
     name): the policy weights, and the observation statistics of ``vec_normalize`` (given
     the weight of ``count`` samples, so that training refines them instead of replacing
     them at once). The folder must have the model's algorithm, network and input size;
-    anything else is an :class:`AgentLoadError`. Returns the folder's card."""
+    anything else is an :class:`AgentLoadError`. Returns the record a run keeps of its
+    start: ``from`` (as given), and the source agent's ``name``, ``timesteps`` and
+    ``commit``."""
     folder = Path(path)
     if not folder.is_dir() and str(path) in {**SHIPPED, **SHIPPED_MULTI}:
         folder = AGENTS_DIR / {**SHIPPED, **SHIPPED_MULTI}[str(path)]
@@ -304,7 +307,8 @@ def warm_start(model, vec_normalize, path: str | Path, count: float = 1e5) -> di
         rms.mean = source.obs_mean.copy()
         rms.var = source.obs_std ** 2 - float(vec_normalize.epsilon)
         rms.count = float(count)
-    return card
+    return {"from": str(path), "name": card.get("name"), "timesteps": card.get("timesteps"),
+            "commit": card.get("commit")}
 
 
 def shipped_agents() -> list[str]:

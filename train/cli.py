@@ -81,7 +81,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
 
     import sur_gym  # noqa: F401
     from train.agents import export_agent, warm_start
-    from train.config import control_kwargs, load_config
+    from train.config import BASE_DT_S, control_kwargs, load_config
     from train.distribution import LayoutPool
     from train.shaping import HeadingShaping
     from train.vec_env import SURVecEnv
@@ -95,7 +95,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
                         cfg.distribution.tight_fraction, cfg.distribution.one_way_fraction,
                         cfg.distribution.clear_fraction)
     control = control_kwargs(cfg)  # the policy's control period (action_repeat)
-    step_s = control.get("dt_s", cfg.env_kwargs.get("dt_s", 0.1))
+    step_s = control.get("dt_s", cfg.env_kwargs.get("dt_s", BASE_DT_S))
 
     def shaped(venv):  # after VecMonitor: logged episode returns stay the env's own
         if cfg.shaping.heading_per_s > 0:
@@ -132,9 +132,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     warm_file = run_dir / "warm_start.json"
     warm = json.loads(warm_file.read_text()) if warm_file.is_file() else None
     if init_from is not None and checkpoint is None:
-        card = warm_start(model, normalized, init_from)
-        warm = {"from": str(init_from), "name": card.get("name"),
-                "timesteps": card.get("timesteps"), "commit": card.get("commit")}
+        warm = warm_start(model, normalized, init_from)
         warm_file.write_text(json.dumps(warm, indent=2) + "\n")
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                             clip_obs=cfg.normalize.clip_obs)

@@ -231,11 +231,7 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
     env, normalized = wrap_vec_env(raw, cfg)
     model = PPO(cfg.policy, env, seed=seed, verbose=0, device="cpu",
                 tensorboard_log=str(run_dir / "tb"), **cfg.hyperparams)
-    warm = None
-    if init_from is not None:
-        source = warm_start(model, normalized, init_from)
-        warm = {"from": str(init_from), "name": source.get("name"),
-                "timesteps": source.get("timesteps"), "commit": source.get("commit")}
+    warm = warm_start(model, normalized, init_from) if init_from is not None else None
     callback = CheckpointCallback(save_freq=max(checkpoint_freq // raw.num_envs, 1),
                                   save_path=str(run_dir / "checkpoints"), name_prefix="model",
                                   save_vecnormalize=True)
@@ -307,16 +303,11 @@ def evaluate_multi_episodes(policy_or_name: Any, episodes: Sequence[tuple[Any, i
     on each robot independently, the rule of :class:`baselines.base.Policy`). Results
     come in the order of ``episodes``; ``trajectories=False`` leaves out the
     trajectories and the scene (the metrics are computed from them either way)."""
-    from sur_gym.scenarios import robots_per_episode, scenario_source
+    from eval.rollout import with_sources
+    from sur_gym.scenarios import robots_per_episode
 
     policy = _resolve_policy(policy_or_name)
-    sources: dict[Any, Any] = {}
-    items = []
-    for spec, seed in episodes:
-        key = spec if isinstance(spec, str) else id(spec)
-        if key not in sources:
-            sources[key] = scenario_source(spec)
-        items.append((sources[key], int(seed)))
+    items = with_sources(episodes)
     groups: dict[int, list[int]] = {}
     for k, (source, _) in enumerate(items):
         groups.setdefault(robots_per_episode(source), []).append(k)

@@ -135,8 +135,8 @@ def main(argv: list[str] | None = None) -> int:
                      f"{r['paper']['success_rate']:.2f} |")
     per = best["paper"]["per_scenario"] or {}
     lines += ["", "Shipped seed, per scenario: " + ", ".join(
-        f"{k}: {v if isinstance(v, bool) else f'{v:.2f}'}".replace("True", "success")
-        .replace("False", "fail") for k, v in per.items()), ""]
+        f"{k}: {('success' if v else 'fail') if isinstance(v, bool) else f'{v:.2f}'}"
+        for k, v in per.items()), ""]
     (target / "card.md").write_text("\n".join(lines))
     (target / "selection.json").write_text(json.dumps(rows, indent=2, default=str) + "\n")
     print(f"shipped {best['run']} -> {target}")
