@@ -384,3 +384,97 @@ def test_an_action_repeat_run_exports_agents_that_hold_their_actions(tmp_path):
     assert load_agent_file(run / "final_model.zip", trust=True).action_repeat == 2
     assert load_agent_file(run / "checkpoints" / "model_128_steps.zip",
                            trust=True).action_repeat == 2
+
+
+PRETRAIN = ("  pretrain: {teacher: smc-apf, rounds: 1, steps_per_round: 800, epochs: 40, "
+            "batch_size: 64, value_warmup_steps: WARMUP}\n")
+
+
+def pretrain_config(tmp_path: Path, algo: str, warmup: int = 10_000) -> Path:
+    path = small_config(tmp_path, algo)
+    text = path.read_text().replace("[16, 16]", "[64, 64]")  # room to imitate the teacher
+    path.write_text(text + PRETRAIN.replace("WARMUP", str(warmup)))
+    return path
+
+
+def _teacher_gap(policy, teacher_name: str, scenarios) -> float:
+    """Mean squared difference between ``policy``'s and the teacher's actions along the
+    teacher's own trajectories (both see the same observations), 6 s on each scenario."""
+    import gymnasium as gym
+
+    from eval.policies import load_policy
+
+    teacher = load_policy(teacher_name)
+    gaps = []
+    for scenario in scenarios:
+        env = gym.make("SUR-Obstacles-v0", scenario=scenario)
+        obs, _ = env.reset(seed=0)
+        teacher.reset(obs[None])
+        policy.reset(obs[None])
+        for _ in range(60):
+            label = teacher.act(obs[None])
+            gaps.append(np.mean((policy.act(obs[None]) - label) ** 2))
+            obs, *_ = env.step(label[0])
+        env.close()
+    return float(np.mean(gaps))
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_dagger_pretraining_moves_the_actor_to_the_teacher(tmp_path, algo):
+    """The exported actor after imitation (frozen since: warm-up longer than the run)
+    acts much more like SMC-APF than an untrained network of the same seed."""
+    from train.distribution import LayoutPool
+
+    config = pretrain_config(tmp_path, algo)
+    untrained_config = tmp_path / "untrained.yml"
+    untrained_config.write_text(config.read_text().split("  pretrain:")[0])
+    for out, cfg in (("untrained", untrained_config), ("runs", config)):
+        assert train_main(["--algo", algo, "--hyperparams", str(cfg), "--out",
+                           str(tmp_path / out), "--timesteps", "64", "--no-progress"]) == 0
+    untrained = tmp_path / "untrained" / algo / "seed0"
+    run = tmp_path / "runs" / algo / "seed0"
+    record = json.loads((run / "pretrain.json").read_text())
+    assert [r["round"] for r in record["rounds"]] == [0, 1]
+    assert record["rounds"][1]["labels"] == 2 * record["rounds"][0]["labels"] >= 1600
+    card = json.loads((run / "export" / "card.json").read_text())
+    assert card["pretrain"]["teacher"] == "smc-apf"
+    # the training pool's layouts (the run imitated the teacher there; 1600 labels are
+    # too few to generalise to new layouts)
+    layouts = LayoutPool({"easy": 1.0}, 3, seed=0).pools[0]
+    before = _teacher_gap(load_agent_dir(untrained / "export"), "smc-apf", layouts)
+    after = _teacher_gap(load_agent_dir(run / "export"), "smc-apf", layouts)
+    assert after < 0.5 * before, (before, after)
+
+
+def test_freeze_actor_trains_only_the_critic_until_the_warmup_ends(tmp_path):
+    import torch
+    from stable_baselines3 import PPO
+
+    from train.imitation import FreezeActor, _actor_parameters
+    from train.vec_env import SURVecEnv
+
+    env = SURVecEnv(4, scenario="procedural-easy")
+    model = PPO("MlpPolicy", env, n_steps=32, batch_size=64, n_epochs=2, seed=0,
+                policy_kwargs={"net_arch": [16, 16]}, device="cpu")
+    actor = [p.detach().clone() for p in _actor_parameters(model)]
+    critic = [p.detach().clone() for p in model.policy.value_net.parameters()]
+    model.learn(256, callback=FreezeActor(until_steps=512))
+    assert all(torch.equal(a, p) for a, p in zip(actor, _actor_parameters(model)))
+    assert not all(torch.equal(c, p) for c, p in zip(critic, model.policy.value_net.parameters()))
+    model.learn(256, callback=FreezeActor(until_steps=256), reset_num_timesteps=False)
+    assert not all(torch.equal(a, p) for a, p in zip(actor, _actor_parameters(model)))
+
+
+def test_pretrain_config_errors_name_the_conflict(tmp_path):
+    path = pretrain_config(tmp_path, "ppo")
+    path.write_text(path.read_text().replace("n_envs: 4", "n_envs: 4\n  frame_stack: 4"))
+    with pytest.raises(ConfigError, match="pretrain.*frame_stack"):
+        load_config("ppo", path)
+    path.write_text(pretrain_config(tmp_path, "ppo").read_text().replace(
+        "rounds: 1", "rounds: -1"))
+    with pytest.raises(ConfigError, match="pretrain.rounds"):
+        load_config("ppo", path)
+    args = ["--algo", "ppo", "--hyperparams", str(pretrain_config(tmp_path, "ppo")), "--out",
+            str(tmp_path / "runs"), "--timesteps", "64", "--no-progress", "--init-from", "ppo"]
+    with pytest.raises(ConfigError, match="init-from.*pretrain"):
+        train_main(args)

@@ -81,12 +81,16 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
 
     import sur_gym  # noqa: F401
     from train.agents import export_agent, warm_start
-    from train.config import BASE_DT_S, control_kwargs, load_config
+    from train.config import BASE_DT_S, ConfigError, control_kwargs, load_config
     from train.distribution import LayoutPool
+    from train.imitation import FreezeActor, pretrain
     from train.shaping import HeadingShaping
     from train.vec_env import SURVecEnv
 
     cfg = load_config(algo, hyperparams)
+    if init_from is not None and cfg.pretrain is not None:
+        raise ConfigError(f"--init-from and the pretrain block of {hyperparams or algo} both "
+                          "set the starting weights: choose one")
     total = int(timesteps or cfg.n_timesteps)
     n_envs = int(n_envs or cfg.n_envs)
     run_dir = Path(out) / algo / f"seed{seed}"
@@ -134,11 +138,18 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     if init_from is not None and checkpoint is None:
         warm = warm_start(model, normalized, init_from)
         warm_file.write_text(json.dumps(warm, indent=2) + "\n")
+    # likewise the record of the imitation a fresh run starts with (train/imitation.py)
+    pretrain_file = run_dir / "pretrain.json"
+    pretrained = json.loads(pretrain_file.read_text()) if pretrain_file.is_file() else None
+    if cfg.pretrain is not None and checkpoint is None:
+        pretrained = pretrain(model, env, cfg.pretrain, seed)
+        pretrain_file.write_text(json.dumps(pretrained, indent=2) + "\n")
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                             clip_obs=cfg.normalize.clip_obs)
     if cfg.frame_stack > 1:
         eval_env = VecFrameStack(eval_env, cfg.frame_stack)
     callbacks = CallbackList([
+        *([FreezeActor(cfg.pretrain.value_warmup_steps)] if cfg.pretrain is not None else []),
         CheckpointCallback(save_freq=max(checkpoint_freq // n_envs, 1),
                            save_path=str(run_dir / "checkpoints"), name_prefix="model",
                            save_replay_buffer=(algo == "sac"), save_vecnormalize=True),
@@ -159,6 +170,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
         "resumed_from_steps": done_steps, "wall_time_s": round(wall, 1), "n_envs": n_envs,
         "hyperparams_file": str(hyperparams or f"train/hyperparams/{algo}.yml"),
         "config": cfg.model_dump(), "commit": _git_commit(), "warm_start": warm,
+        "pretrain": pretrained,
         "held_out_eval": {"scenario": EVAL_SCENARIO, "seed": EVAL_SEED,
                           "episodes": EVAL_EPISODES},
     }
@@ -166,7 +178,8 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
         "name": algo, "version": "0", "seed": seed, "timesteps": int(model.num_timesteps),
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
         "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
-        "hyperparams": cfg.model_dump(), "warm_start": warm})
+        "hyperparams": cfg.model_dump(), "warm_start": warm,
+        "pretrain": pretrained})
     (run_dir / "run.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     env.close()
     eval_env.close()

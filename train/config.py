@@ -48,6 +48,23 @@ class ShapingSpec(_Model):
     heading_per_s: float = Field(0.0, ge=0.0)
 
 
+class PretrainSpec(_Model):
+    """DAgger from a teacher policy before RL (train/imitation.py)."""
+
+    teacher: str = "smc-apf"  # a baseline or agent name (eval.policies.load_policy)
+    rounds: int = Field(4, ge=0)  # DAgger rounds after the teacher-driven round 0
+    steps_per_round: int = Field(50_000, ge=1)  # robot steps collected per round
+    teacher_mix: float = Field(0.2, ge=0.0, le=1.0)  # teacher-driven share in rounds >= 1
+    epochs: int = Field(10, ge=1)  # passes over all labels after each round
+    batch_size: int = Field(512, ge=1)
+    learning_rate: float = Field(1e-3, gt=0)
+    # PPO: the Gaussian's log standard deviation after imitation (None keeps the
+    # policy's log_std_init)
+    log_std: float | None = -1.2
+    # RL steps with the actor frozen while the critic learns the imitated behaviour
+    value_warmup_steps: int = Field(100_000, ge=0)
+
+
 class TrainConfig(_Model):
     policy: str = "MlpPolicy"
     n_envs: int = Field(16, ge=1)
@@ -68,6 +85,8 @@ class TrainConfig(_Model):
     env_kwargs: dict[str, Any] = {}
     # training-only reward shaping added to the env's reward (train/shaping.py)
     shaping: ShapingSpec = ShapingSpec()
+    # imitation of a teacher policy before RL (train/imitation.py); None: RL from scratch
+    pretrain: PretrainSpec | None = None
     hyperparams: dict[str, Any] = {}
 
 
@@ -105,4 +124,8 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
     if cfg.action_repeat > 1 and cfg.frame_stack > 1:
         raise ConfigError(f"{path} [{env_id}]: action_repeat and frame_stack cannot be "
                           "combined")
+    if cfg.pretrain is not None and (cfg.frame_stack > 1 or cfg.action_repeat > 1):
+        raise ConfigError(f"{path} [{env_id}]: pretrain imitates a teacher acting every 0.1 s "
+                          "on single observations; it cannot be combined with frame_stack or "
+                          "action_repeat")
     return cfg

@@ -1,0 +1,205 @@
+"""Pretraining from a teacher policy before RL: DAgger into the SB3 policy network.
+
+A fresh PPO or SAC model starts from a random network. Here it first learns to imitate a
+*teacher* (any :class:`baselines.base.Policy`, by default the paper's SMC-APF) on the
+training distribution, with DAgger (Ross, Gordon and Bagnell, AISTATS 2011):
+
+1. round 0: the teacher drives; its observations and actions are recorded;
+2. rounds 1..k: the student (the network's deterministic action) drives, with
+   probability ``teacher_mix`` per step the teacher's action instead; the teacher labels
+   every visited observation with the action it would take. Labels from the states the
+   student reaches are what teach it to recover from its own mistakes;
+3. after every round the network is fitted to all the labels so far (mean squared error
+   of its deterministic action).
+
+The teacher keeps its own memory (sonar points, filters) of the observations it sees, so
+it labels the student's trajectory as it would have acted there. The rollouts run through
+the training env's wrappers (``VecNormalize`` in training mode), so that the observation
+and return statistics RL starts with are those of the teacher's and student's states.
+Teacher steps are not RL steps: the record (``pretrain.json``, the model card) counts them.
+
+Then RL trains as usual. An actor pretrained this way meets a critic that knows nothing;
+:class:`FreezeActor` keeps the actor fixed for the first ``value_warmup_steps`` so that
+the critic learns the pretrained behaviour's values before the policy gradient moves it.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+
+def _find_normalize(venv):
+    """The ``VecNormalize`` in a wrapper chain (or None)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    while venv is not None:
+        if isinstance(venv, VecNormalize):
+            return venv
+        venv = getattr(venv, "venv", None)
+    return None
+
+
+def _actor_parameters(model) -> list:
+    """The parameters that choose actions (not the critic's)."""
+    policy = model.policy
+    if hasattr(policy, "actor"):  # SAC
+        return list(policy.actor.parameters())
+    params = list(policy.mlp_extractor.policy_net.parameters())
+    params += list(policy.action_net.parameters())
+    log_std = getattr(policy, "log_std", None)  # a Parameter for PPO's Gaussian
+    if log_std is not None and getattr(log_std, "requires_grad", None) is not None:
+        params.append(log_std)
+    return params
+
+
+def _deterministic_action(model, obs_t):
+    """The network's deterministic action (before clipping to the action bounds)."""
+    policy = model.policy
+    if hasattr(policy, "actor"):  # SAC: tanh-squashed mean
+        return policy.actor(obs_t, deterministic=True)
+    return policy.get_distribution(obs_t).distribution.mean
+
+
+class _Dataset:
+    def __init__(self, obs_dim: int):
+        self.obs: list[np.ndarray] = []
+        self.actions: list[np.ndarray] = []
+        self.obs_dim = obs_dim
+
+    def add(self, obs: np.ndarray, actions: np.ndarray) -> None:
+        self.obs.append(np.asarray(obs, dtype=np.float32).copy())
+        self.actions.append(np.clip(np.asarray(actions, dtype=np.float32), -1.0, 1.0))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.concatenate(self.obs), np.concatenate(self.actions)
+
+    def __len__(self) -> int:
+        return sum(len(o) for o in self.obs)
+
+
+def collect(model, env, teacher, n_steps: int, teacher_mix: float,
+            rng: np.random.Generator, data: _Dataset) -> dict[str, float]:
+    """Drive ``env`` (the training wrapper chain, an SB3 VecEnv) for ``n_steps`` robot
+    steps, with the teacher's action at probability ``teacher_mix`` per robot and step and
+    the student's otherwise; append (original observation, teacher action) to ``data``.
+    Returns the episodes' success rate and count."""
+    import torch
+
+    normalize = _find_normalize(env)
+    n = env.num_envs
+    obs = env.reset()
+    raw = normalize.get_original_obs() if normalize is not None else obs
+    teacher.reset(raw)
+    successes, episodes, steps = 0, 0, 0
+    while steps < n_steps:
+        label = np.asarray(teacher.act(raw), dtype=np.float64)
+        data.add(raw, label)
+        with torch.no_grad():
+            student = _deterministic_action(model, torch.as_tensor(obs, dtype=torch.float32))
+        student = np.clip(student.numpy(), -1.0, 1.0)
+        use_teacher = rng.uniform(size=n) < teacher_mix
+        actions = np.where(use_teacher[:, None], label, student)
+        obs, _, dones, infos = env.step(actions.astype(np.float32))
+        raw = normalize.get_original_obs() if normalize is not None else obs
+        steps += n
+        if dones.any():
+            teacher.reset(raw, mask=dones)
+            for i in np.flatnonzero(dones):
+                episodes += 1
+                successes += bool(infos[i].get("is_success", False))
+    return {"episodes": episodes, "success_rate": successes / max(episodes, 1)}
+
+
+def fit(model, data: _Dataset, normalize, epochs: int, batch_size: int,
+        learning_rate: float, rng: np.random.Generator) -> float:
+    """Fit the network's deterministic action to the labels (MSE), observations normalised
+    with the current statistics; returns the last epoch's mean loss."""
+    import torch
+
+    obs, actions = data.arrays()
+    if normalize is not None:
+        obs = normalize.normalize_obs(obs)
+    obs_t = torch.as_tensor(obs, dtype=torch.float32)
+    act_t = torch.as_tensor(actions, dtype=torch.float32)
+    params = _actor_parameters(model)
+    optimizer = torch.optim.Adam(params, lr=learning_rate)
+    model.policy.set_training_mode(True)
+    loss_mean = float("nan")
+    for _ in range(epochs):
+        order = torch.as_tensor(rng.permutation(len(obs_t)))
+        total = 0.0
+        for start in range(0, len(order), batch_size):
+            idx = order[start:start + batch_size]
+            loss = torch.mean((_deterministic_action(model, obs_t[idx]) - act_t[idx]) ** 2)
+            optimizer.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(params, 1.0)
+            optimizer.step()
+            total += loss.item() * len(idx)
+        loss_mean = total / len(order)
+    model.policy.set_training_mode(False)
+    return loss_mean
+
+
+def pretrain(model, env, spec, seed: int) -> dict[str, Any]:
+    """DAgger from ``spec.teacher`` into ``model``'s actor on ``env`` (see the module
+    docstring). ``spec`` is a :class:`train.config.PretrainSpec`. Returns the record a run
+    keeps (``pretrain.json``)."""
+    import torch
+
+    from eval.policies import load_policy
+
+    teacher = load_policy(spec.teacher)
+    normalize = _find_normalize(env)
+    rng = np.random.default_rng([seed, 3141])
+    data = _Dataset(int(np.prod(env.observation_space.shape)))
+    rounds = []
+    started = time.time()
+    for k in range(spec.rounds + 1):
+        mix = 1.0 if k == 0 else spec.teacher_mix
+        stats = collect(model, env, teacher, spec.steps_per_round, mix, rng, data)
+        loss = fit(model, data, normalize, spec.epochs, spec.batch_size, spec.learning_rate,
+                   rng)
+        rounds.append({"round": k, "teacher_mix": mix, "labels": len(data),
+                       "loss": round(loss, 5), **stats})
+        print(f"[pretrain] round {k}: teacher share {mix:.2f}, {len(data)} labels, loss "
+              f"{loss:.4f}, success while collecting {stats['success_rate']:.2f} "
+              f"({stats['episodes']} episodes)", flush=True)
+    if spec.log_std is not None and hasattr(model.policy, "log_std"):
+        with torch.no_grad():  # PPO's exploration noise around the imitated action
+            model.policy.log_std.fill_(spec.log_std)
+    return {"teacher": spec.teacher, "rounds": rounds,
+            "teacher_env_steps": spec.steps_per_round * (spec.rounds + 1),
+            "wall_time_s": round(time.time() - started, 1),
+            "value_warmup_steps": spec.value_warmup_steps}
+
+
+class FreezeActor(BaseCallback):
+    """Keeps the actor's parameters fixed until the model has trained ``until_steps``
+    steps (the critic learns meanwhile); a resumed run past that point trains both."""
+
+    def __init__(self, until_steps: int):
+        super().__init__()
+        self.until_steps = int(until_steps)
+        self.frozen = False
+
+    def _set(self, frozen: bool) -> None:
+        for p in _actor_parameters(self.model):
+            p.requires_grad_(not frozen)
+        self.frozen = frozen
+
+    def _on_training_start(self) -> None:
+        self._set(self.model.num_timesteps < self.until_steps)
+
+    def _on_rollout_end(self) -> None:  # before the update on that rollout
+        if self.frozen and self.model.num_timesteps >= self.until_steps:
+            self._set(False)
+
+    def _on_step(self) -> bool:  # SAC updates during its rollouts
+        if self.frozen and self.model.num_timesteps >= self.until_steps:
+            self._set(False)
+        return True
