@@ -387,7 +387,7 @@ def test_an_action_repeat_run_exports_agents_that_hold_their_actions(tmp_path):
 
 
 PRETRAIN = ("  pretrain: {teacher: smc-apf, rounds: 1, steps_per_round: 800, epochs: 40, "
-            "batch_size: 64, value_warmup_steps: WARMUP}\n")
+            "batch_size: 64}\n  freeze_actor_steps: WARMUP\n")
 
 
 def pretrain_config(tmp_path: Path, algo: str, warmup: int = 10_000) -> Path:

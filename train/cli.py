@@ -149,7 +149,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     if cfg.frame_stack > 1:
         eval_env = VecFrameStack(eval_env, cfg.frame_stack)
     callbacks = CallbackList([
-        *([FreezeActor(cfg.pretrain.value_warmup_steps)] if cfg.pretrain is not None else []),
+        *([FreezeActor(cfg.freeze_actor_steps)] if cfg.freeze_actor_steps > 0 else []),
         CheckpointCallback(save_freq=max(checkpoint_freq // n_envs, 1),
                            save_path=str(run_dir / "checkpoints"), name_prefix="model",
                            save_replay_buffer=(algo == "sac"), save_vecnormalize=True),

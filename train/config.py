@@ -61,8 +61,6 @@ class PretrainSpec(_Model):
     # PPO: the Gaussian's log standard deviation after imitation (None keeps the
     # policy's log_std_init)
     log_std: float | None = -1.2
-    # RL steps with the actor frozen while the critic learns the imitated behaviour
-    value_warmup_steps: int = Field(100_000, ge=0)
 
 
 class TrainConfig(_Model):
@@ -87,6 +85,10 @@ class TrainConfig(_Model):
     shaping: ShapingSpec = ShapingSpec()
     # imitation of a teacher policy before RL (train/imitation.py); None: RL from scratch
     pretrain: PretrainSpec | None = None
+    # RL steps with the actor frozen while the critic learns the starting behaviour's values
+    # (train.imitation.FreezeActor): for runs that start from a good actor (pretrain,
+    # --init-from) and a critic that knows nothing
+    freeze_actor_steps: int = Field(0, ge=0)
     hyperparams: dict[str, Any] = {}
 
 

@@ -19,8 +19,9 @@ and return statistics RL starts with are those of the teacher's and student's st
 Teacher steps are not RL steps: the record (``pretrain.json``, the model card) counts them.
 
 Then RL trains as usual. An actor pretrained this way meets a critic that knows nothing;
-:class:`FreezeActor` keeps the actor fixed for the first ``value_warmup_steps`` so that
-the critic learns the pretrained behaviour's values before the policy gradient moves it.
+:class:`FreezeActor` (the config's ``freeze_actor_steps``) keeps the actor fixed for the
+first RL steps so that the critic learns the pretrained behaviour's values before the
+policy gradient moves it.
 """
 
 from __future__ import annotations
@@ -174,8 +175,7 @@ def pretrain(model, env, spec, seed: int) -> dict[str, Any]:
             model.policy.log_std.fill_(spec.log_std)
     return {"teacher": spec.teacher, "rounds": rounds,
             "teacher_env_steps": spec.steps_per_round * (spec.rounds + 1),
-            "wall_time_s": round(time.time() - started, 1),
-            "value_warmup_steps": spec.value_warmup_steps}
+            "wall_time_s": round(time.time() - started, 1)}
 
 
 class FreezeActor(BaseCallback):
