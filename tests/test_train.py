@@ -478,3 +478,32 @@ def test_pretrain_config_errors_name_the_conflict(tmp_path):
             str(tmp_path / "runs"), "--timesteps", "64", "--no-progress", "--init-from", "ppo"]
     with pytest.raises(ConfigError, match="init-from.*pretrain"):
         train_main(args)
+
+
+def test_dagger_fills_an_off_policy_replay_buffer_with_raw_transitions():
+    """SAC pretraining stores the collected transitions as SB3 would: original
+    observations (not the normalised ones the network sees), consecutive ones chained."""
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from eval.policies import load_policy
+    from train.imitation import _Dataset, collect
+    from train.vec_env import SURVecEnv
+
+    def make_env():
+        env = SURVecEnv(2, scenario="procedural-easy@3")
+        env.seed(7)
+        return env
+
+    raw_first = make_env().reset()
+    env = VecNormalize(make_env(), norm_reward=False)
+    model = SAC("MlpPolicy", env, buffer_size=1000, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [16, 16]})
+    env.seed(7)  # SB3 seeded it with the model's seed
+    data = _Dataset(env.observation_space.shape[0])
+    collect(model, env, load_policy("smc-apf"), 40, 1.0, np.random.default_rng(0), data)
+    buf = model.replay_buffer
+    assert buf.pos == 20 and len(data) == 40
+    np.testing.assert_allclose(buf.observations[0], raw_first, rtol=1e-6)
+    np.testing.assert_array_equal(buf.next_observations[:19], buf.observations[1:20])
+    np.testing.assert_array_equal(buf.actions[:20].reshape(40, 3), data.arrays()[1])

@@ -87,9 +87,11 @@ def collect(model, env, teacher, n_steps: int, teacher_mix: float,
     """Drive ``env`` (the training wrapper chain, an SB3 VecEnv) for ``n_steps`` robot
     steps, with the teacher's action at probability ``teacher_mix`` per robot and step and
     the student's otherwise; append (original observation, teacher action) to ``data``.
-    Returns the episodes' success rate and count."""
+    An off-policy model (SAC) also gets every transition in its replay buffer, as SB3
+    would have stored it. Returns the episodes' success rate and count."""
     import torch
 
+    buffer = getattr(model, "replay_buffer", None)
     normalize = _find_normalize(env)
     n = env.num_envs
     obs = env.reset()
@@ -104,8 +106,10 @@ def collect(model, env, teacher, n_steps: int, teacher_mix: float,
         student = np.clip(student.numpy(), -1.0, 1.0)
         use_teacher = rng.uniform(size=n) < teacher_mix
         actions = np.where(use_teacher[:, None], label, student)
-        obs, _, dones, infos = env.step(actions.astype(np.float32))
-        raw = normalize.get_original_obs() if normalize is not None else obs
+        obs, rewards, dones, infos = env.step(actions.astype(np.float32))
+        previous, raw = raw, normalize.get_original_obs() if normalize is not None else obs
+        if buffer is not None:
+            _store(buffer, normalize, previous, raw, actions, rewards, dones, infos)
         steps += n
         if dones.any():
             teacher.reset(raw, mask=dones)
@@ -113,6 +117,19 @@ def collect(model, env, teacher, n_steps: int, teacher_mix: float,
                 episodes += 1
                 successes += bool(infos[i].get("is_success", False))
     return {"episodes": episodes, "success_rate": successes / max(episodes, 1)}
+
+
+def _store(buffer, normalize, obs, next_obs, actions, rewards, dones, infos) -> None:
+    """A transition in an SB3 replay buffer, as ``OffPolicyAlgorithm._store_transition``
+    stores it: original (unnormalised) observations and rewards, the terminal observation
+    as the next one of an episode that ended, time-outs flagged through ``infos``."""
+    next_obs = next_obs.copy()
+    if normalize is not None:
+        rewards = normalize.get_original_reward()
+    for i in np.flatnonzero(dones):
+        final = infos[i]["terminal_observation"]
+        next_obs[i] = normalize.unnormalize_obs(final) if normalize is not None else final
+    buffer.add(obs, next_obs, actions, rewards, dones, infos)
 
 
 def fit(model, data: _Dataset, normalize, epochs: int, batch_size: int,
