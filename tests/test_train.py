@@ -487,7 +487,7 @@ def test_dagger_fills_an_off_policy_replay_buffer_with_raw_transitions():
     from stable_baselines3.common.vec_env import VecNormalize
 
     from eval.policies import load_policy
-    from train.imitation import _Dataset, collect
+    from train.imitation import Dataset, collect
     from train.vec_env import SURVecEnv
 
     def make_env():
@@ -500,10 +500,65 @@ def test_dagger_fills_an_off_policy_replay_buffer_with_raw_transitions():
     model = SAC("MlpPolicy", env, buffer_size=1000, seed=0, device="cpu",
                 policy_kwargs={"net_arch": [16, 16]})
     env.seed(7)  # SB3 seeded it with the model's seed
-    data = _Dataset(env.observation_space.shape[0])
+    data = Dataset(env.observation_space.shape[0])
     collect(model, env, load_policy("smc-apf"), 40, 1.0, np.random.default_rng(0), data)
     buf = model.replay_buffer
     assert buf.pos == 20 and len(data) == 40
     np.testing.assert_allclose(buf.observations[0], raw_first, rtol=1e-6)
     np.testing.assert_array_equal(buf.next_observations[:19], buf.observations[1:20])
     np.testing.assert_array_equal(buf.actions[:20].reshape(40, 3), data.arrays()[1])
+
+
+def test_keep_imitating_pulls_the_actor_to_the_labels_until_it_has_decayed():
+    import torch
+    from stable_baselines3 import PPO
+
+    from train.config import PretrainSpec
+    from train.imitation import Dataset, KeepImitating, _actor_parameters, _deterministic_action
+    from train.vec_env import SURVecEnv
+
+    env = SURVecEnv(2, scenario="procedural-easy")
+    model = PPO("MlpPolicy", env, n_steps=32, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [16, 16]})
+    rng = np.random.default_rng(0)
+    data = Dataset(env.observation_space.shape[0])
+    obs = rng.normal(size=(256, env.observation_space.shape[0])).astype(np.float32)
+    target = np.tile([0.5, -0.25, 0.1], (256, 1))
+    data.add(obs, target)
+    spec = PretrainSpec(keep_batches=20, keep_decay_steps=1000, batch_size=64,
+                        learning_rate=1e-2)
+
+    def gap():
+        with torch.no_grad():
+            act = _deterministic_action(model, torch.as_tensor(obs)).numpy()
+        return float(np.mean((act - target) ** 2))
+
+    from stable_baselines3.common.logger import configure
+
+    model.set_logger(configure(None, []))
+    keep = KeepImitating(data, spec, seed=0)
+    keep.init_callback(model)
+    before = gap()
+    for _ in range(5):
+        keep.on_rollout_start()
+    assert gap() < 0.1 * before
+    model.num_timesteps = 1000  # fully decayed: no more steps
+    frozen = [p.detach().clone() for p in _actor_parameters(model)]
+    keep.on_rollout_start()
+    assert all(torch.equal(a, p) for a, p in zip(frozen, _actor_parameters(model)))
+
+
+def test_a_keep_imitating_run_resumes_with_its_saved_labels(tmp_path):
+    config = pretrain_config(tmp_path, "ppo", warmup=0)
+    config.write_text(config.read_text().replace("batch_size: 64}", "batch_size: 64, "
+                                                 "keep_batches: 2}"))
+    args = ["--algo", "ppo", "--hyperparams", str(config), "--out", str(tmp_path / "runs"),
+            "--checkpoint-freq", "128", "--no-progress"]
+    assert train_main([*args, "--timesteps", "128"]) == 0
+    run = tmp_path / "runs" / "ppo" / "seed0"
+    assert (run / "pretrain_labels.npz").is_file()
+    assert train_main([*args, "--timesteps", "256", "--resume"]) == 0
+    assert json.loads((run / "run.json").read_text())["timesteps"] == 256
+    (run / "pretrain_labels.npz").unlink()
+    with pytest.raises(ConfigError, match="pretrain_labels.npz is missing"):
+        train_main([*args, "--timesteps", "384", "--resume"])

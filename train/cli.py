@@ -83,7 +83,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     from train.agents import export_agent, warm_start
     from train.config import BASE_DT_S, ConfigError, control_kwargs, load_config
     from train.distribution import LayoutPool
-    from train.imitation import FreezeActor, pretrain
+    from train.imitation import Dataset, FreezeActor, KeepImitating, pretrain
     from train.shaping import HeadingShaping
     from train.vec_env import SURVecEnv
 
@@ -141,15 +141,25 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     # likewise the record of the imitation a fresh run starts with (train/imitation.py)
     pretrain_file = run_dir / "pretrain.json"
     pretrained = json.loads(pretrain_file.read_text()) if pretrain_file.is_file() else None
+    labels_file = run_dir / "pretrain_labels.npz"  # for keep_batches, also after --resume
+    labels = None
     if cfg.pretrain is not None and checkpoint is None:
-        pretrained = pretrain(model, env, cfg.pretrain, seed)
+        pretrained, labels = pretrain(model, env, cfg.pretrain, seed)
         pretrain_file.write_text(json.dumps(pretrained, indent=2) + "\n")
+        if cfg.pretrain.keep_batches > 0:
+            labels.save(labels_file)
+    elif cfg.pretrain is not None and cfg.pretrain.keep_batches > 0:
+        if not labels_file.is_file():
+            raise ConfigError(f"{run_dir}: keep_batches needs the pretraining labels, and "
+                              f"{labels_file.name} is missing")
+        labels = Dataset.load(labels_file)
     eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                             clip_obs=cfg.normalize.clip_obs)
     if cfg.frame_stack > 1:
         eval_env = VecFrameStack(eval_env, cfg.frame_stack)
     callbacks = CallbackList([
         *([FreezeActor(cfg.freeze_actor_steps)] if cfg.freeze_actor_steps > 0 else []),
+        *([KeepImitating(labels, cfg.pretrain, seed)] if labels is not None else []),
         CheckpointCallback(save_freq=max(checkpoint_freq // n_envs, 1),
                            save_path=str(run_dir / "checkpoints"), name_prefix="model",
                            save_replay_buffer=(algo == "sac"), save_vecnormalize=True),

@@ -58,9 +58,15 @@ class PretrainSpec(_Model):
     epochs: int = Field(10, ge=1)  # passes over all labels after each round
     batch_size: int = Field(512, ge=1)
     learning_rate: float = Field(1e-3, gt=0)
-    # PPO: the Gaussian's log standard deviation after imitation (None keeps the
-    # policy's log_std_init)
+    # the exploration noise RL starts with around the imitated action: PPO's Gaussian
+    # log standard deviation is set to it, SAC's state-dependent one fitted to it (None:
+    # PPO keeps log_std_init, SAC's stays untrained)
     log_std: float | None = -1.2
+    # during RL, imitation minibatch steps on the pretraining labels before every rollout
+    # (train.imitation.KeepImitating; 0: off), with a learning rate decaying to 0 over
+    # keep_decay_steps RL steps
+    keep_batches: int = Field(0, ge=0)
+    keep_decay_steps: int = Field(1_000_000, ge=1)
 
 
 class TrainConfig(_Model):

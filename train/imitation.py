@@ -65,7 +65,9 @@ def _deterministic_action(model, obs_t):
     return policy.get_distribution(obs_t).distribution.mean
 
 
-class _Dataset:
+class Dataset:
+    """Imitation labels: original observations and the teacher's actions."""
+
     def __init__(self, obs_dim: int):
         self.obs: list[np.ndarray] = []
         self.actions: list[np.ndarray] = []
@@ -81,9 +83,20 @@ class _Dataset:
     def __len__(self) -> int:
         return sum(len(o) for o in self.obs)
 
+    def save(self, path) -> None:
+        obs, actions = self.arrays()
+        np.savez(path, obs=obs, actions=actions)
+
+    @classmethod
+    def load(cls, path) -> Dataset:
+        with np.load(path) as f:
+            data = cls(f["obs"].shape[1])
+            data.add(f["obs"], f["actions"])
+        return data
+
 
 def collect(model, env, teacher, n_steps: int, teacher_mix: float,
-            rng: np.random.Generator, data: _Dataset) -> dict[str, float]:
+            rng: np.random.Generator, data: Dataset) -> dict[str, float]:
     """Drive ``env`` (the training wrapper chain, an SB3 VecEnv) for ``n_steps`` robot
     steps, with the teacher's action at probability ``teacher_mix`` per robot and step and
     the student's otherwise; append (original observation, teacher action) to ``data``.
@@ -132,41 +145,69 @@ def _store(buffer, normalize, obs, next_obs, actions, rewards, dones, infos) -> 
     buffer.add(obs, next_obs, actions, rewards, dones, infos)
 
 
-def fit(model, data: _Dataset, normalize, epochs: int, batch_size: int,
-        learning_rate: float, rng: np.random.Generator) -> float:
-    """Fit the network's deterministic action to the labels (MSE), observations normalised
-    with the current statistics; returns the last epoch's mean loss."""
+def _imitation_loss(model, obs_t, act_t, log_std: float | None):
+    """Mean squared error of the deterministic action; for SAC's state-dependent noise
+    (without gSDE) also of its log standard deviation against ``log_std``, so that RL
+    starts with a small noise around the imitated action, not an untrained one."""
+    import torch
+
+    loss = torch.mean((_deterministic_action(model, obs_t) - act_t) ** 2)
+    actor = getattr(model.policy, "actor", None)
+    if log_std is not None and actor is not None and not actor.use_sde:
+        _, predicted, _ = actor.get_action_dist_params(obs_t)
+        loss = loss + torch.mean((predicted - log_std) ** 2)
+    return loss
+
+
+def fit(model, data: Dataset, normalize, epochs: int, batch_size: int,
+        learning_rate: float, rng: np.random.Generator, log_std: float | None = None) -> float:
+    """Fit the network's deterministic action to the labels (MSE; see
+    :func:`_imitation_loss`), observations normalised with the current statistics;
+    returns the last epoch's mean loss."""
+    import torch
+
+    obs_t, act_t = _tensors(data, normalize)
+    params = _actor_parameters(model)
+    optimizer = torch.optim.Adam(params, lr=learning_rate)
+    loss_mean = float("nan")
+    for _ in range(epochs):
+        order = torch.as_tensor(rng.permutation(len(obs_t)))
+        batches = [order[s:s + batch_size] for s in range(0, len(order), batch_size)]
+        loss_mean = _steps(model, obs_t, act_t, batches, optimizer, params, log_std)
+    return loss_mean
+
+
+def _tensors(data: Dataset, normalize):
     import torch
 
     obs, actions = data.arrays()
     if normalize is not None:
         obs = normalize.normalize_obs(obs)
-    obs_t = torch.as_tensor(obs, dtype=torch.float32)
-    act_t = torch.as_tensor(actions, dtype=torch.float32)
-    params = _actor_parameters(model)
-    optimizer = torch.optim.Adam(params, lr=learning_rate)
+    return (torch.as_tensor(obs, dtype=torch.float32),
+            torch.as_tensor(actions, dtype=torch.float32))
+
+
+def _steps(model, obs_t, act_t, batches, optimizer, params, log_std) -> float:
+    """One optimiser step of the imitation loss per index batch; the mean loss."""
+    import torch
+
     model.policy.set_training_mode(True)
-    loss_mean = float("nan")
-    for _ in range(epochs):
-        order = torch.as_tensor(rng.permutation(len(obs_t)))
-        total = 0.0
-        for start in range(0, len(order), batch_size):
-            idx = order[start:start + batch_size]
-            loss = torch.mean((_deterministic_action(model, obs_t[idx]) - act_t[idx]) ** 2)
-            optimizer.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(params, 1.0)
-            optimizer.step()
-            total += loss.item() * len(idx)
-        loss_mean = total / len(order)
+    total, count = 0.0, 0
+    for idx in batches:
+        loss = _imitation_loss(model, obs_t[idx], act_t[idx], log_std)
+        optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(params, 1.0)
+        optimizer.step()
+        total, count = total + loss.item() * len(idx), count + len(idx)
     model.policy.set_training_mode(False)
-    return loss_mean
+    return total / max(count, 1)
 
 
-def pretrain(model, env, spec, seed: int) -> dict[str, Any]:
+def pretrain(model, env, spec, seed: int) -> tuple[dict[str, Any], Dataset]:
     """DAgger from ``spec.teacher`` into ``model``'s actor on ``env`` (see the module
     docstring). ``spec`` is a :class:`train.config.PretrainSpec`. Returns the record a run
-    keeps (``pretrain.json``)."""
+    keeps (``pretrain.json``) and the labels."""
     import torch
 
     from eval.policies import load_policy
@@ -174,25 +215,61 @@ def pretrain(model, env, spec, seed: int) -> dict[str, Any]:
     teacher = load_policy(spec.teacher)
     normalize = _find_normalize(env)
     rng = np.random.default_rng([seed, 3141])
-    data = _Dataset(int(np.prod(env.observation_space.shape)))
+    data = Dataset(int(np.prod(env.observation_space.shape)))
     rounds = []
     started = time.time()
     for k in range(spec.rounds + 1):
         mix = 1.0 if k == 0 else spec.teacher_mix
         stats = collect(model, env, teacher, spec.steps_per_round, mix, rng, data)
         loss = fit(model, data, normalize, spec.epochs, spec.batch_size, spec.learning_rate,
-                   rng)
+                   rng, spec.log_std)
         rounds.append({"round": k, "teacher_mix": mix, "labels": len(data),
                        "loss": round(loss, 5), **stats})
         print(f"[pretrain] round {k}: teacher share {mix:.2f}, {len(data)} labels, loss "
               f"{loss:.4f}, success while collecting {stats['success_rate']:.2f} "
               f"({stats['episodes']} episodes)", flush=True)
-    if spec.log_std is not None and hasattr(model.policy, "log_std"):
+    if spec.log_std is not None and isinstance(getattr(model.policy, "log_std", None),
+                                               torch.nn.Parameter):
         with torch.no_grad():  # PPO's exploration noise around the imitated action
             model.policy.log_std.fill_(spec.log_std)
     return {"teacher": spec.teacher, "rounds": rounds,
             "teacher_env_steps": spec.steps_per_round * (spec.rounds + 1),
-            "wall_time_s": round(time.time() - started, 1)}
+            "wall_time_s": round(time.time() - started, 1)}, data
+
+
+class KeepImitating(BaseCallback):
+    """Keeps the actor near the teacher during RL (an anchor in the spirit of DAPG,
+    Rajeswaran et al., RSS 2018): before every rollout, ``spec.keep_batches`` minibatch
+    steps of the imitation loss on the pretraining labels, at a learning rate that decays
+    linearly from ``spec.learning_rate`` to 0 over ``spec.keep_decay_steps`` RL steps."""
+
+    def __init__(self, data: Dataset, spec, seed: int):
+        super().__init__()
+        self.data, self.spec = data, spec
+        self.rng = np.random.default_rng([seed, 2718])
+        self.optimizer = None
+
+    def _on_rollout_start(self) -> None:
+        import torch
+
+        share = 1.0 - self.model.num_timesteps / max(self.spec.keep_decay_steps, 1)
+        params = [p for p in _actor_parameters(self.model) if p.requires_grad]
+        if share <= 0 or not params:  # decayed, or the actor is frozen
+            return
+        if self.optimizer is None:
+            self.optimizer = torch.optim.Adam(_actor_parameters(self.model))
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.spec.learning_rate * share
+        obs_t, act_t = _tensors(self.data, _find_normalize(self.model.get_env()))
+        batches = [torch.as_tensor(self.rng.integers(len(obs_t), size=self.spec.batch_size))
+                   for _ in range(self.spec.keep_batches)]
+        loss = _steps(self.model, obs_t, act_t, batches, self.optimizer, params,
+                      self.spec.log_std)
+        self.logger.record("pretrain/keep_loss", loss)
+        self.logger.record("pretrain/keep_lr", self.spec.learning_rate * share)
+
+    def _on_step(self) -> bool:
+        return True
 
 
 class FreezeActor(BaseCallback):
