@@ -51,13 +51,24 @@ class SB3Policy(Policy):
 
     With ``action_repeat`` m > 1 (an agent trained at an m times longer control period) a
     robot's action is chosen on its first step after ``reset`` and every m-th step after
-    that, and held in between, as the training env held it."""
+    that, and held in between, as the training env held it.
+
+    With ``echo_memory`` k > 0 the network also sees the k nearest points of a sonar point
+    map built from the robot's observations (:mod:`train.memory`), as the training env's
+    :class:`~train.memory.EchoMemoryWrapper` appended them; ``reset`` forgets a robot's
+    map, and every ``act`` folds the observation in."""
 
     def __init__(self, sb3_policy, obs_mean: np.ndarray | None, obs_var: np.ndarray | None,
                  clip_obs: float = 10.0, epsilon: float = 1e-8, name: str = "agent",
                  version: str = "0", n_beams: int = 1, frame_stack: int = 1,
-                 action_repeat: int = 1):
+                 action_repeat: int = 1, echo_memory: int = 0):
         super().__init__(n_beams)
+        self.memory = None
+        if echo_memory:
+            from train.memory import EchoMemoryFeatures
+
+            self.memory = EchoMemoryFeatures(int(echo_memory), n_beams)
+        extra = self.memory.size if self.memory is not None else 0
         self.action_repeat = int(action_repeat)
         if self.action_repeat < 1 or (self.action_repeat > 1 and int(frame_stack) > 1):
             raise AgentLoadError(f"{name}: action_repeat must be >= 1 and cannot be combined "
@@ -71,11 +82,11 @@ class SB3Policy(Policy):
         if self.frame_stack < 1:
             raise AgentLoadError(f"{name}: frame_stack must be >= 1, got {frame_stack}")
         expected = int(np.prod(sb3_policy.observation_space.shape))
-        if expected != self.obs_dim * self.frame_stack:
+        if expected != (self.obs_dim + extra) * self.frame_stack:
             raise AgentLoadError(
                 f"{name}: the model expects observations of size {expected}, SUR-Obstacles-v0 "
-                f"with {n_beams} beam(s) and a stack of {self.frame_stack} frame(s) gives "
-                f"{self.obs_dim * self.frame_stack}")
+                f"with {n_beams} beam(s), {extra} memory features and a stack of "
+                f"{self.frame_stack} frame(s) gives {(self.obs_dim + extra) * self.frame_stack}")
         self._batch = -1  # robots the per-robot memory is sized for
         self._fit_batch(0)
 
@@ -85,7 +96,10 @@ class SB3Policy(Policy):
         if n == self._batch:
             return
         self._batch = n
-        self._history = np.zeros((n, self.frame_stack, self.obs_dim), dtype=np.float32)
+        if self.memory is not None:
+            self.memory.reset(n=n)
+        width = self.obs_dim + (self.memory.size if self.memory is not None else 0)
+        self._history = np.zeros((n, self.frame_stack, width), dtype=np.float32)
         self._fresh = np.zeros(n, dtype=bool)  # the reset observation is already stacked
         self._held = np.zeros((n, 3))  # action_repeat: the held actions ...
         self._age = np.zeros(n, dtype=np.int64)  # ... and steps since each was chosen
@@ -96,9 +110,12 @@ class SB3Policy(Policy):
         self._fit_batch(n)
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         self._age[mask] = 0  # choose a new action on the next step
+        if self.memory is not None:  # act() folds the first observation in
+            self.memory.reset(mask)
         self._history[mask] = 0.0
-        self._history[mask, -1] = self.normalise(obs[mask])
-        self._fresh[mask] = True
+        if self.memory is None:  # (a stacked memory agent is refused by the config)
+            self._history[mask, -1] = self.normalise(obs[mask])
+            self._fresh[mask] = True
 
     def _stacked(self, normalised: np.ndarray) -> np.ndarray:
         n = len(normalised)
@@ -117,6 +134,9 @@ class SB3Policy(Policy):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = self.check_obs(obs)
+        if self.memory is not None:
+            self._fit_batch(len(obs))
+            obs = np.concatenate([obs, self.memory.update(obs)], axis=1)
         net_input = self.normalise(obs)
         if self.frame_stack > 1:
             net_input = self._stacked(net_input)
@@ -224,7 +244,8 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
                      name=name or card.get("name", path.name),
                      version=str(card.get("version", "0")),
                      frame_stack=int(card.get("frame_stack", 1)),
-                     action_repeat=int(card.get("action_repeat", 1)))
+                     action_repeat=int(card.get("action_repeat", 1)),
+                     echo_memory=int(card.get("echo_memory", 0)))
 
 
 def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
@@ -244,6 +265,8 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
     import zipfile
 
     from stable_baselines3 import PPO, SAC
+
+    from train.memory import FEATURES_PER_POINT
 
     try:
         with zipfile.ZipFile(path) as z:
@@ -267,17 +290,20 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
                 vn = pickle.load(f)  # trusted with the model
             mean, var, clip, eps = vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs, vn.epsilon
             break
-    # a stacked model's input is a whole number of single observations
-    frames = max(1, int(np.prod(model.observation_space.shape)) // observation_layout(1)[
-        "sensor_range"].stop)
-    # the run's control period, from the run folder (final_model.zip or checkpoints/)
-    repeat = 1
+    # the run's inputs and control period, from the run folder (final_model.zip or
+    # checkpoints/)
+    io = {}
     for io_file in (path.with_name("agent_io.json"), path.parent.parent / "agent_io.json"):
         if io_file.is_file():
-            repeat = int(json.loads(io_file.read_text()).get("action_repeat", 1))
+            io = json.loads(io_file.read_text())
             break
+    memory = int(io.get("echo_memory", 0))
+    # a stacked model's input is a whole number of single observations
+    single = observation_layout(1)["sensor_range"].stop + (
+        memory * FEATURES_PER_POINT if memory else 0)
+    frames = max(1, int(np.prod(model.observation_space.shape)) // single)
     return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames,
-                     action_repeat=repeat)
+                     action_repeat=int(io.get("action_repeat", 1)), echo_memory=memory)
 
 
 def warm_start(model, vec_normalize, path: str | Path, count: float = 1e5) -> dict[str, Any]:

@@ -84,6 +84,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     from train.config import BASE_DT_S, ConfigError, control_kwargs, load_config
     from train.distribution import LayoutPool
     from train.imitation import Dataset, FreezeActor, KeepImitating, pretrain
+    from train.memory import EchoMemoryWrapper
     from train.shaping import HeadingShaping
     from train.vec_env import SURVecEnv
 
@@ -106,14 +107,20 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
             return HeadingShaping(venv, cfg.shaping.heading_per_s, dt_s=step_s)
         return venv
 
-    env = shaped(VecMonitor(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs, **control)))
+    def remembering(venv):  # the obstacle memory's features (train/memory.py)
+        return EchoMemoryWrapper(venv, cfg.echo_memory) if cfg.echo_memory > 0 else venv
+
+    env = shaped(VecMonitor(remembering(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs,
+                                                  **control))))
     # the held-out env has the same wrapper chain (SB3 copies the VecNormalize statistics
     # along matching chains) and control period; its success and VecMonitor returns are
     # the env's own
-    eval_env = shaped(VecMonitor(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO, **control)))
+    eval_env = shaped(VecMonitor(remembering(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO,
+                                                       **control))))
     # what an SB3 zip of this run needs to act like the run (read by load_agent_file)
     (run_dir / "agent_io.json").write_text(json.dumps(
-        {"frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat}) + "\n")
+        {"frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
+         "echo_memory": cfg.echo_memory}) + "\n")
     cls = {"ppo": PPO, "sac": SAC}[algo]
     checkpoint = _latest_checkpoint(run_dir) if resume else None
     if resume and checkpoint is None:
@@ -188,7 +195,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
         "name": algo, "version": "0", "seed": seed, "timesteps": int(model.num_timesteps),
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
         "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
-        "hyperparams": cfg.model_dump(), "warm_start": warm,
+        "echo_memory": cfg.echo_memory, "hyperparams": cfg.model_dump(), "warm_start": warm,
         "pretrain": pretrained})
     (run_dir / "run.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     env.close()

@@ -78,6 +78,9 @@ class TrainConfig(_Model):
     # (SB3's VecFrameStack): a memory of the single range beam's recent readings
     frame_stack: int = Field(1, ge=1, le=64)
     distribution: DistributionSpec = DistributionSpec()
+    # the policy also sees the this many nearest points of a sonar point map built from
+    # its observations (train/memory.py); 0: off
+    echo_memory: int = Field(0, ge=0, le=16)
     # the policy chooses an action every this many control steps of the env and holds it
     # in between (frame skip). Training runs the env at a control period of
     # action_repeat * 0.1 s with as many 0.1 s integration substeps, which is the same
@@ -132,6 +135,9 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
     if cfg.action_repeat > 1 and cfg.frame_stack > 1:
         raise ConfigError(f"{path} [{env_id}]: action_repeat and frame_stack cannot be "
                           "combined")
+    if cfg.echo_memory > 0 and (cfg.frame_stack > 1 or cfg.action_repeat > 1):
+        raise ConfigError(f"{path} [{env_id}]: echo_memory cannot be combined with frame_stack "
+                          "or action_repeat")
     if cfg.pretrain is not None and (cfg.frame_stack > 1 or cfg.action_repeat > 1):
         raise ConfigError(f"{path} [{env_id}]: pretrain imitates a teacher acting every 0.1 s "
                           "on single observations; it cannot be combined with frame_stack or "

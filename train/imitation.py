@@ -109,10 +109,13 @@ def collect(model, env, teacher, n_steps: int, teacher_mix: float,
     n = env.num_envs
     obs = env.reset()
     raw = normalize.get_original_obs() if normalize is not None else obs
-    teacher.reset(raw)
+    def seen(raw):  # the teacher sees the env's observation (without memory features)
+        return raw[:, :teacher.obs_dim]
+
+    teacher.reset(seen(raw))
     successes, episodes, steps = 0, 0, 0
     while steps < n_steps:
-        label = np.asarray(teacher.act(raw), dtype=np.float64)
+        label = np.asarray(teacher.act(seen(raw)), dtype=np.float64)
         data.add(raw, label)
         with torch.no_grad():
             student = _deterministic_action(model, torch.as_tensor(obs, dtype=torch.float32))
@@ -125,7 +128,7 @@ def collect(model, env, teacher, n_steps: int, teacher_mix: float,
             _store(buffer, normalize, previous, raw, actions, rewards, dones, infos)
         steps += n
         if dones.any():
-            teacher.reset(raw, mask=dones)
+            teacher.reset(seen(raw), mask=dones)
             for i in np.flatnonzero(dones):
                 episodes += 1
                 successes += bool(infos[i].get("is_success", False))

@@ -215,11 +215,14 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
 
         numba.set_num_threads(1)
     cfg = _multi_config(hyperparams)
-    if cfg.action_repeat > 1:
+    unsupported = [name for name, on in (("action_repeat", cfg.action_repeat > 1),
+                                         ("echo_memory", cfg.echo_memory > 0),
+                                         ("pretrain", cfg.pretrain is not None)) if on]
+    if unsupported:
         from train.config import ConfigError
 
-        raise ConfigError("action_repeat is not supported by shared-parameter (--multi) "
-                          "training")
+        raise ConfigError(f"{', '.join(unsupported)} not supported by shared-parameter "
+                          "(--multi) training")
     total = int(timesteps or cfg.n_timesteps)
     train_kwargs = {**cfg.env_kwargs, **(env_kwargs or {})}
     n_robots = MultiRobotCore(1, scenario, **train_kwargs).n_robots
