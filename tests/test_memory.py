@@ -90,3 +90,39 @@ def test_the_exported_agent_sees_the_features_the_training_wrapper_gave():
             agent.reset(raw, mask=dones)
     assert ended  # the loop crossed an episode boundary
     assert torch.is_tensor(next(net.parameters()))
+
+
+def test_a_run_with_echo_memory_exports_agents_that_keep_their_map(tmp_path):
+    """Through the CLI: the exported folder and the trusted zip both rebuild the memory
+    (card / agent_io.json) and give the same actions on an episode."""
+    import json
+
+    import gymnasium as gym
+
+    from train.agents import load_agent_dir, load_agent_file
+    from train.cli import main as train_main
+
+    config = tmp_path / "ppo.yml"
+    config.write_text("""
+SUR-Obstacles-v0:
+  n_envs: 4
+  n_timesteps: 128
+  echo_memory: 2
+  distribution: {levels: {easy: 1.0}, pool_size: 3}
+  hyperparams: {n_steps: 32, batch_size: 64, n_epochs: 1, policy_kwargs: {net_arch: [16]}}
+""")
+    assert train_main(["--algo", "ppo", "--hyperparams", str(config), "--out",
+                       str(tmp_path / "runs"), "--no-progress", "--eval-freq", "128"]) == 0
+    run = tmp_path / "runs" / "ppo" / "seed0"
+    assert json.loads((run / "export" / "card.json").read_text())["echo_memory"] == 2
+    folder = load_agent_dir(run / "export")
+    zipped = load_agent_file(run / "final_model.zip", trust=True)
+    assert folder.memory.points == zipped.memory.points == 2
+    env = gym.make("SUR-Obstacles-v0", scenario="table3")
+    obs, _ = env.reset(seed=0)
+    folder.reset(obs[None])
+    zipped.reset(obs[None])
+    for _ in range(50):
+        action = folder.act(obs[None])
+        np.testing.assert_allclose(action, zipped.act(obs[None]), atol=1e-5)
+        obs, *_ = env.step(action[0])
