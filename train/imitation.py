@@ -72,16 +72,20 @@ class Dataset:
         self.obs: list[np.ndarray] = []
         self.actions: list[np.ndarray] = []
         self.obs_dim = obs_dim
+        self._joined: tuple[np.ndarray, np.ndarray] | None = None
 
     def add(self, obs: np.ndarray, actions: np.ndarray) -> None:
         self.obs.append(np.asarray(obs, dtype=np.float32).copy())
         self.actions.append(np.clip(np.asarray(actions, dtype=np.float32), -1.0, 1.0))
+        self._joined = None
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        return np.concatenate(self.obs), np.concatenate(self.actions)
+        if self._joined is None:  # joined once per change (KeepImitating samples often)
+            self._joined = np.concatenate(self.obs), np.concatenate(self.actions)
+        return self._joined
 
     def __len__(self) -> int:
-        return sum(len(o) for o in self.obs)
+        return len(self.arrays()[0]) if self.obs else 0
 
     def save(self, path) -> None:
         obs, actions = self.arrays()
@@ -180,10 +184,13 @@ def fit(model, data: Dataset, normalize, epochs: int, batch_size: int,
     return loss_mean
 
 
-def _tensors(data: Dataset, normalize):
+def _tensors(data: Dataset, normalize, rows: np.ndarray | None = None):
+    """The labels (``rows`` of them, default all) as tensors, observations normalised."""
     import torch
 
     obs, actions = data.arrays()
+    if rows is not None:
+        obs, actions = obs[rows], actions[rows]
     if normalize is not None:
         obs = normalize.normalize_obs(obs)
     return (torch.as_tensor(obs, dtype=torch.float32),
@@ -242,9 +249,11 @@ def pretrain(model, env, spec, seed: int) -> tuple[dict[str, Any], Dataset]:
 
 class KeepImitating(BaseCallback):
     """Keeps the actor near the teacher during RL (an anchor in the spirit of DAPG,
-    Rajeswaran et al., RSS 2018): before every rollout, ``spec.keep_batches`` minibatch
-    steps of the imitation loss on the pretraining labels, at a learning rate that decays
-    linearly from ``spec.learning_rate`` to 0 over ``spec.keep_decay_steps`` RL steps."""
+    Rajeswaran et al., RSS 2018; Nair et al., ICRA 2018 for off-policy learners): before
+    every rollout (PPO: every ``n_steps``; SAC: every ``train_freq`` steps),
+    ``spec.keep_batches`` minibatch steps of the imitation loss on the pretraining labels,
+    at a learning rate that decays linearly from ``spec.learning_rate`` to 0 over
+    ``spec.keep_decay_steps`` RL steps."""
 
     def __init__(self, data: Dataset, spec, seed: int):
         super().__init__()
@@ -263,9 +272,10 @@ class KeepImitating(BaseCallback):
             self.optimizer = torch.optim.Adam(_actor_parameters(self.model))
         for group in self.optimizer.param_groups:
             group["lr"] = self.spec.learning_rate * share
-        obs_t, act_t = _tensors(self.data, _find_normalize(self.model.get_env()))
-        batches = [torch.as_tensor(self.rng.integers(len(obs_t), size=self.spec.batch_size))
-                   for _ in range(self.spec.keep_batches)]
+        size, count = self.spec.batch_size, self.spec.keep_batches
+        rows = self.rng.integers(len(self.data), size=size * count)
+        obs_t, act_t = _tensors(self.data, _find_normalize(self.model.get_env()), rows)
+        batches = [torch.arange(k * size, (k + 1) * size) for k in range(count)]
         loss = _steps(self.model, obs_t, act_t, batches, self.optimizer, params,
                       self.spec.log_std)
         self.logger.record("pretrain/keep_loss", loss)
