@@ -126,3 +126,16 @@ SUR-Obstacles-v0:
         action = folder.act(obs[None])
         np.testing.assert_allclose(action, zipped.act(obs[None]), atol=1e-5)
         obs, *_ = env.step(action[0])
+
+
+def test_multi_robot_training_refuses_what_it_does_not_support(tmp_path):
+    import pytest
+
+    from train.config import ConfigError
+    from train.multi import train_multi
+
+    config = tmp_path / "ppo.yml"
+    config.write_text("SUR-Obstacles-v0:\n  n_timesteps: 64\n  echo_memory: 2\n"
+                      "  pretrain: {rounds: 0}\n")
+    with pytest.raises(ConfigError, match="echo_memory, pretrain not supported"):
+        train_multi(0, 64, tmp_path / "runs", hyperparams=config)
