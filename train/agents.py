@@ -299,8 +299,7 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
             break
     memory = int(io.get("echo_memory", 0))
     # a stacked model's input is a whole number of single observations
-    single = observation_layout(1)["sensor_range"].stop + (
-        memory * FEATURES_PER_POINT if memory else 0)
+    single = observation_layout(1)["sensor_range"].stop + memory * FEATURES_PER_POINT
     frames = max(1, int(np.prod(model.observation_space.shape)) // single)
     return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames,
                      action_repeat=int(io.get("action_repeat", 1)), echo_memory=memory)

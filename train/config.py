@@ -78,7 +78,7 @@ class TrainConfig(_Model):
     # (SB3's VecFrameStack): a memory of the single range beam's recent readings
     frame_stack: int = Field(1, ge=1, le=64)
     distribution: DistributionSpec = DistributionSpec()
-    # the policy also sees the this many nearest points of a sonar point map built from
+    # the policy also sees this many nearest points of a sonar point map built from
     # its observations (train/memory.py); 0: off
     echo_memory: int = Field(0, ge=0, le=16)
     # the policy chooses an action every this many control steps of the env and holds it

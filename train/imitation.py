@@ -21,7 +21,8 @@ Teacher steps are not RL steps: the record (``pretrain.json``, the model card) c
 Then RL trains as usual. An actor pretrained this way meets a critic that knows nothing;
 :class:`FreezeActor` (the config's ``freeze_actor_steps``) keeps the actor fixed for the
 first RL steps so that the critic learns the pretrained behaviour's values before the
-policy gradient moves it.
+policy gradient moves it. :class:`KeepImitating` (``keep_batches``) goes on fitting the
+actor to the labels during RL, with a decaying learning rate.
 """
 
 from __future__ import annotations
@@ -31,17 +32,7 @@ from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
-
-
-def _find_normalize(venv):
-    """The ``VecNormalize`` in a wrapper chain (or None)."""
-    from stable_baselines3.common.vec_env import VecNormalize
-
-    while venv is not None:
-        if isinstance(venv, VecNormalize):
-            return venv
-        venv = getattr(venv, "venv", None)
-    return None
+from stable_baselines3.common.vec_env import unwrap_vec_normalize
 
 
 def _actor_parameters(model) -> list:
@@ -109,7 +100,7 @@ def collect(model, env, teacher, n_steps: int, teacher_mix: float,
     import torch
 
     buffer = getattr(model, "replay_buffer", None)
-    normalize = _find_normalize(env)
+    normalize = unwrap_vec_normalize(env)
     n = env.num_envs
     obs = env.reset()
     raw = normalize.get_original_obs() if normalize is not None else obs
@@ -223,7 +214,7 @@ def pretrain(model, env, spec, seed: int) -> tuple[dict[str, Any], Dataset]:
     from eval.policies import load_policy
 
     teacher = load_policy(spec.teacher)
-    normalize = _find_normalize(env)
+    normalize = unwrap_vec_normalize(env)
     rng = np.random.default_rng([seed, 3141])
     data = Dataset(int(np.prod(env.observation_space.shape)))
     rounds = []
@@ -274,7 +265,7 @@ class KeepImitating(BaseCallback):
             group["lr"] = self.spec.learning_rate * share
         size, count = self.spec.batch_size, self.spec.keep_batches
         rows = self.rng.integers(len(self.data), size=size * count)
-        obs_t, act_t = _tensors(self.data, _find_normalize(self.model.get_env()), rows)
+        obs_t, act_t = _tensors(self.data, unwrap_vec_normalize(self.model.get_env()), rows)
         batches = [torch.arange(k * size, (k + 1) * size) for k in range(count)]
         loss = _steps(self.model, obs_t, act_t, batches, self.optimizer, params,
                       self.spec.log_std)
