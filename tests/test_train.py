@@ -500,7 +500,7 @@ def test_dagger_fills_an_off_policy_replay_buffer_with_raw_transitions():
     model = SAC("MlpPolicy", env, buffer_size=1000, seed=0, device="cpu",
                 policy_kwargs={"net_arch": [16, 16]})
     env.seed(7)  # SB3 seeded it with the model's seed
-    data = Dataset(env.observation_space.shape[0])
+    data = Dataset()
     collect(model, env, load_policy("smc-apf"), 40, 1.0, np.random.default_rng(0), data)
     buf = model.replay_buffer
     assert buf.pos == 20 and len(data) == 40
@@ -521,7 +521,7 @@ def test_keep_imitating_pulls_the_actor_to_the_labels_until_it_has_decayed():
     model = PPO("MlpPolicy", env, n_steps=32, seed=0, device="cpu",
                 policy_kwargs={"net_arch": [16, 16]})
     rng = np.random.default_rng(0)
-    data = Dataset(env.observation_space.shape[0])
+    data = Dataset()
     obs = rng.normal(size=(256, env.observation_space.shape[0])).astype(np.float32)
     target = np.tile([0.5, -0.25, 0.1], (256, 1))
     data.add(obs, target)

@@ -73,6 +73,8 @@ class SB3Policy(Policy):
         if self.action_repeat < 1 or (self.action_repeat > 1 and int(frame_stack) > 1):
             raise AgentLoadError(f"{name}: action_repeat must be >= 1 and cannot be combined "
                                  f"with frame_stack, got {action_repeat} and {frame_stack}")
+        if self.memory is not None and int(frame_stack) > 1:
+            raise AgentLoadError(f"{name}: echo_memory cannot be combined with frame_stack")
         self.name, self.version = name, version
         self.sb3_policy = sb3_policy
         self.obs_mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
@@ -112,14 +114,13 @@ class SB3Policy(Policy):
         self._age[mask] = 0  # choose a new action on the next step
         if self.memory is not None:  # act() folds the first observation in
             self.memory.reset(mask)
-        self._history[mask] = 0.0
-        if self.memory is None:  # (a stacked memory agent is refused by the config)
+        if self.frame_stack > 1:  # (never with a memory, see __init__)
+            self._history[mask] = 0.0
             self._history[mask, -1] = self.normalise(obs[mask])
             self._fresh[mask] = True
 
     def _stacked(self, normalised: np.ndarray) -> np.ndarray:
         n = len(normalised)
-        self._fit_batch(n)
         old = ~self._fresh
         self._history[old] = np.roll(self._history[old], -1, axis=1)
         self._history[:, -1] = normalised
@@ -134,14 +135,13 @@ class SB3Policy(Policy):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = self.check_obs(obs)
+        self._fit_batch(len(obs))
         if self.memory is not None:
-            self._fit_batch(len(obs))
             obs = np.concatenate([obs, self.memory.update(obs)], axis=1)
         net_input = self.normalise(obs)
         if self.frame_stack > 1:
             net_input = self._stacked(net_input)
         if self.action_repeat > 1:
-            self._fit_batch(len(obs))
             choose = self._age % self.action_repeat == 0
             if choose.any():
                 self._held[choose] = self._predict(net_input[choose])

@@ -132,14 +132,13 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
     if cfg.action_repeat > 1 and {"dt_s", "substeps"} & set(cfg.env_kwargs):
         raise ConfigError(f"{path} [{env_id}]: action_repeat sets the control period; do not "
                           "also give env_kwargs dt_s or substeps")
-    if cfg.action_repeat > 1 and cfg.frame_stack > 1:
-        raise ConfigError(f"{path} [{env_id}]: action_repeat and frame_stack cannot be "
+    # frame_stack and action_repeat change what one policy step sees or spans; each works
+    # alone, and echo_memory and pretrain assume neither (one 0.1 s step, one observation)
+    plain = [name for name, used in (("echo_memory", cfg.echo_memory > 0),
+                                     ("pretrain", cfg.pretrain is not None)) if used]
+    step = [name for name, used in (("frame_stack", cfg.frame_stack > 1),
+                                    ("action_repeat", cfg.action_repeat > 1)) if used]
+    if len(step) > 1 or (step and plain):
+        raise ConfigError(f"{path} [{env_id}]: {' and '.join(plain + step)} cannot be "
                           "combined")
-    if cfg.echo_memory > 0 and (cfg.frame_stack > 1 or cfg.action_repeat > 1):
-        raise ConfigError(f"{path} [{env_id}]: echo_memory cannot be combined with frame_stack "
-                          "or action_repeat")
-    if cfg.pretrain is not None and (cfg.frame_stack > 1 or cfg.action_repeat > 1):
-        raise ConfigError(f"{path} [{env_id}]: pretrain imitates a teacher acting every 0.1 s "
-                          "on single observations; it cannot be combined with frame_stack or "
-                          "action_repeat")
     return cfg

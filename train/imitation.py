@@ -59,10 +59,9 @@ def _deterministic_action(model, obs_t):
 class Dataset:
     """Imitation labels: original observations and the teacher's actions."""
 
-    def __init__(self, obs_dim: int):
+    def __init__(self):
         self.obs: list[np.ndarray] = []
         self.actions: list[np.ndarray] = []
-        self.obs_dim = obs_dim
         self._joined: tuple[np.ndarray, np.ndarray] | None = None
 
     def add(self, obs: np.ndarray, actions: np.ndarray) -> None:
@@ -85,7 +84,7 @@ class Dataset:
     @classmethod
     def load(cls, path) -> Dataset:
         with np.load(path) as f:
-            data = cls(f["obs"].shape[1])
+            data = cls()
             data.add(f["obs"], f["actions"])
         return data
 
@@ -102,11 +101,14 @@ def collect(model, env, teacher, n_steps: int, teacher_mix: float,
     buffer = getattr(model, "replay_buffer", None)
     normalize = unwrap_vec_normalize(env)
     n = env.num_envs
-    obs = env.reset()
-    raw = normalize.get_original_obs() if normalize is not None else obs
+    def original(obs):  # what the env gave, before VecNormalize
+        return normalize.get_original_obs() if normalize is not None else obs
+
     def seen(raw):  # the teacher sees the env's observation (without memory features)
         return raw[:, :teacher.obs_dim]
 
+    obs = env.reset()
+    raw = original(obs)
     teacher.reset(seen(raw))
     successes, episodes, steps = 0, 0, 0
     while steps < n_steps:
@@ -118,7 +120,7 @@ def collect(model, env, teacher, n_steps: int, teacher_mix: float,
         use_teacher = rng.uniform(size=n) < teacher_mix
         actions = np.where(use_teacher[:, None], label, student)
         obs, rewards, dones, infos = env.step(actions.astype(np.float32))
-        previous, raw = raw, normalize.get_original_obs() if normalize is not None else obs
+        previous, raw = raw, original(obs)
         if buffer is not None:
             _store(buffer, normalize, previous, raw, actions, rewards, dones, infos)
         steps += n
@@ -216,7 +218,7 @@ def pretrain(model, env, spec, seed: int) -> tuple[dict[str, Any], Dataset]:
     teacher = load_policy(spec.teacher)
     normalize = unwrap_vec_normalize(env)
     rng = np.random.default_rng([seed, 3141])
-    data = Dataset(int(np.prod(env.observation_space.shape)))
+    data = Dataset()
     rounds = []
     started = time.time()
     for k in range(spec.rounds + 1):
@@ -234,7 +236,8 @@ def pretrain(model, env, spec, seed: int) -> tuple[dict[str, Any], Dataset]:
         with torch.no_grad():  # PPO's exploration noise around the imitated action
             model.policy.log_std.fill_(spec.log_std)
     return {"teacher": spec.teacher, "rounds": rounds,
-            "teacher_env_steps": spec.steps_per_round * (spec.rounds + 1),
+            "teacher_env_steps": len(data),  # whole vector steps, so at least
+            # (rounds + 1) x steps_per_round
             "wall_time_s": round(time.time() - started, 1)}, data
 
 
@@ -293,11 +296,7 @@ class FreezeActor(BaseCallback):
     def _on_training_start(self) -> None:
         self._set(self.model.num_timesteps < self.until_steps)
 
-    def _on_rollout_end(self) -> None:  # before the update on that rollout
-        if self.frozen and self.model.num_timesteps >= self.until_steps:
-            self._set(False)
-
-    def _on_step(self) -> bool:  # SAC updates during its rollouts
+    def _on_step(self) -> bool:  # before the update that follows (PPO's and SAC's)
         if self.frozen and self.model.num_timesteps >= self.until_steps:
             self._set(False)
         return True
