@@ -143,14 +143,13 @@ def test_multi_robot_training_refuses_what_it_does_not_support(tmp_path):
 
 def test_an_agent_with_memory_and_a_frame_stack_is_refused_by_name():
     import pytest
+    from gymnasium import spaces
     from stable_baselines3.common.policies import ActorCriticPolicy
 
     from train.agents import AgentLoadError, SB3Policy
 
     env = EchoMemoryWrapper(SURVecEnv(1, scenario="table3"), points=2)
     space = env.observation_space
-    from gymnasium import spaces
-
     stacked = spaces.Box(np.tile(space.low, 2), np.tile(space.high, 2), dtype=np.float32)
     net = ActorCriticPolicy(stacked, env.action_space, lambda _: 0.0, net_arch=[8])
     with pytest.raises(AgentLoadError, match="echo_memory cannot be combined with frame_stack"):
