@@ -335,6 +335,7 @@ class ACOPolicy(GuidedController):
     """Ant-colony planner on the static map + PID tracking of the planned path."""
 
     name = "aco"
+    needs_scenarios = True
     version = "1"
 
     def __init__(self, config: ACOConfig = ACOConfig(), sensor: SensorConfig | None = None,

@@ -25,6 +25,8 @@ class ObservationLayoutError(ValueError):
 class Policy(abc.ABC):
     name: str = "policy"
     version: str = "0"
+    #: ``reset`` needs each robot's scenario (a planner's map), not only its observation
+    needs_scenarios: bool = False
 
     def __init__(self, n_beams: int = 1):
         self.n_beams = int(n_beams)

@@ -152,5 +152,5 @@ def test_an_agent_with_memory_and_a_frame_stack_is_refused_by_name():
     space = env.observation_space
     stacked = spaces.Box(np.tile(space.low, 2), np.tile(space.high, 2), dtype=np.float32)
     net = ActorCriticPolicy(stacked, env.action_space, lambda _: 0.0, net_arch=[8])
-    with pytest.raises(AgentLoadError, match="echo_memory cannot be combined with frame_stack"):
+    with pytest.raises(AgentLoadError, match="residual cannot be combined with frame_stack"):
         SB3Policy(net, None, None, echo_memory=2, frame_stack=2)

@@ -26,7 +26,9 @@ from baselines.base import Policy
 from sur_gym.world import observation_layout
 
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
-SHIPPED = {"ppo": "ppo-v0", "sac": "sac-v0"}
+# residual agents correct SMC-APF's commands (train/residual.py); the plain ones act alone
+SHIPPED = {"ppo": "ppo-v0", "sac": "sac-v0", "ppo-residual": "ppo-residual-v0",
+           "sac-residual": "sac-residual-v0"}
 # shared-parameter multi-robot agents (``sur-train --multi``): the same network and folder
 # format, a valid single-robot policy too, but shipped for and evaluated in the
 # leaderboard's multi-robot section only (docs/multi.md)
@@ -56,25 +58,42 @@ class SB3Policy(Policy):
     With ``echo_memory`` k > 0 the network also sees the k nearest points of a sonar point
     map built from the robot's observations (:mod:`train.memory`), as the training env's
     :class:`~train.memory.EchoMemoryWrapper` appended them; ``reset`` forgets a robot's
-    map, and every ``act`` folds the observation in."""
+    map, and every ``act`` folds the observation in.
+
+    With ``residual`` (``{"base": name, "scale": s}``, :mod:`train.residual`) the network
+    also sees the base controller's action (after the memory features) and its output is a
+    correction: the action is ``clip(base + s * clip(output, -1, 1), -1, 1)``. ``reset``
+    starts the controller afresh for the robots in its mask, and every ``act`` steps it."""
 
     def __init__(self, sb3_policy, obs_mean: np.ndarray | None, obs_var: np.ndarray | None,
                  clip_obs: float = 10.0, epsilon: float = 1e-8, name: str = "agent",
                  version: str = "0", n_beams: int = 1, frame_stack: int = 1,
-                 action_repeat: int = 1, echo_memory: int = 0):
+                 action_repeat: int = 1, echo_memory: int = 0,
+                 residual: dict | None = None):
         super().__init__(n_beams)
         self.memory = None
         if echo_memory:
             from train.memory import EchoMemoryFeatures
 
             self.memory = EchoMemoryFeatures(int(echo_memory), n_beams)
-        extra = self.memory.size if self.memory is not None else 0
+        self.residual = None
+        if residual:
+            from train.residual import ResidualBase
+
+            try:
+                self.residual = ResidualBase(residual["base"], float(residual["scale"]))
+            except (KeyError, TypeError, ValueError) as err:
+                raise AgentLoadError(f"{name}: bad residual setting {residual!r} ({err})") \
+                    from None
+        extra = self._extra_inputs()
         self.action_repeat = int(action_repeat)
         if self.action_repeat < 1 or (self.action_repeat > 1 and int(frame_stack) > 1):
             raise AgentLoadError(f"{name}: action_repeat must be >= 1 and cannot be combined "
                                  f"with frame_stack, got {action_repeat} and {frame_stack}")
-        if self.memory is not None and int(frame_stack) > 1:
-            raise AgentLoadError(f"{name}: echo_memory cannot be combined with frame_stack")
+        if (self.memory is not None or self.residual is not None) and (
+                int(frame_stack) > 1 or self.action_repeat > 1):
+            raise AgentLoadError(f"{name}: echo_memory and residual cannot be combined with "
+                                 "frame_stack or action_repeat")
         self.name, self.version = name, version
         self.sb3_policy = sb3_policy
         self.obs_mean = None if obs_mean is None else np.asarray(obs_mean, dtype=np.float64)
@@ -87,10 +106,15 @@ class SB3Policy(Policy):
         if expected != (self.obs_dim + extra) * self.frame_stack:
             raise AgentLoadError(
                 f"{name}: the model expects observations of size {expected}, SUR-Obstacles-v0 "
-                f"with {n_beams} beam(s), {extra} memory features and a stack of "
+                f"with {n_beams} beam(s), {extra} memory or residual inputs and a stack of "
                 f"{self.frame_stack} frame(s) gives {(self.obs_dim + extra) * self.frame_stack}")
         self._batch = -1  # robots the per-robot memory is sized for
         self._fit_batch(0)
+
+    def _extra_inputs(self) -> int:
+        """Inputs after the observation: memory features, then the base action."""
+        return ((self.memory.size if self.memory is not None else 0)
+                + (3 if self.residual is not None else 0))
 
     def _fit_batch(self, n: int) -> None:
         """Per-robot memory for a batch of ``n`` robots; a new batch size starts every
@@ -100,7 +124,7 @@ class SB3Policy(Policy):
         self._batch = n
         if self.memory is not None:
             self.memory.reset(n=n)
-        width = self.obs_dim + (self.memory.size if self.memory is not None else 0)
+        width = self.obs_dim + self._extra_inputs()
         self._history = np.zeros((n, self.frame_stack, width), dtype=np.float32)
         self._fresh = np.zeros(n, dtype=bool)  # the reset observation is already stacked
         self._held = np.zeros((n, 3))  # action_repeat: the held actions ...
@@ -114,6 +138,8 @@ class SB3Policy(Policy):
         self._age[mask] = 0  # choose a new action on the next step
         if self.memory is not None:  # act() folds the first observation in
             self.memory.reset(mask)
+        if self.residual is not None:
+            self.residual.reset(obs, mask=mask)
         if self.frame_stack > 1:  # (never with a memory, see __init__)
             self._history[mask] = 0.0
             self._history[mask, -1] = self.normalise(obs[mask])
@@ -136,9 +162,13 @@ class SB3Policy(Policy):
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = self.check_obs(obs)
         self._fit_batch(len(obs))
+        inputs = [obs]
         if self.memory is not None:
-            obs = np.concatenate([obs, self.memory.update(obs)], axis=1)
-        net_input = self.normalise(obs)
+            inputs.append(self.memory.update(obs))
+        if self.residual is not None:
+            base_action = self.residual.act(obs)
+            inputs.append(base_action)
+        net_input = self.normalise(np.concatenate(inputs, axis=1))
         if self.frame_stack > 1:
             net_input = self._stacked(net_input)
         if self.action_repeat > 1:
@@ -147,6 +177,8 @@ class SB3Policy(Policy):
                 self._held[choose] = self._predict(net_input[choose])
             self._age += 1
             return self._held.copy()
+        if self.residual is not None:
+            return self.residual.combine(base_action, self._predict(net_input))
         return self._predict(net_input)
 
     def _predict(self, net_input: np.ndarray) -> np.ndarray:
@@ -245,7 +277,8 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
                      version=str(card.get("version", "0")),
                      frame_stack=int(card.get("frame_stack", 1)),
                      action_repeat=int(card.get("action_repeat", 1)),
-                     echo_memory=int(card.get("echo_memory", 0)))
+                     echo_memory=int(card.get("echo_memory", 0)),
+                     residual=card.get("residual"))
 
 
 def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
@@ -298,11 +331,14 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
             io = json.loads(io_file.read_text())
             break
     memory = int(io.get("echo_memory", 0))
+    residual = io.get("residual")
     # a stacked model's input is a whole number of single observations
-    single = observation_layout(1)["sensor_range"].stop + memory * FEATURES_PER_POINT
+    single = (observation_layout(1)["sensor_range"].stop + memory * FEATURES_PER_POINT
+              + (3 if residual else 0))
     frames = max(1, int(np.prod(model.observation_space.shape)) // single)
     return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames,
-                     action_repeat=int(io.get("action_repeat", 1)), echo_memory=memory)
+                     action_repeat=int(io.get("action_repeat", 1)), echo_memory=memory,
+                     residual=residual)
 
 
 def warm_start(model, vec_normalize, path: str | Path, count: float = 1e5) -> dict[str, Any]:

@@ -85,6 +85,7 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     from train.distribution import LayoutPool
     from train.imitation import Dataset, FreezeActor, KeepImitating, pretrain
     from train.memory import EchoMemoryWrapper
+    from train.residual import ResidualWrapper
     from train.shaping import HeadingShaping
     from train.vec_env import SURVecEnv
 
@@ -107,20 +108,25 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
             return HeadingShaping(venv, cfg.shaping.heading_per_s, dt_s=step_s)
         return venv
 
-    def remembering(venv):  # the obstacle memory's features (train/memory.py)
-        return EchoMemoryWrapper(venv, cfg.echo_memory) if cfg.echo_memory > 0 else venv
+    def inputs(venv):  # the obstacle memory (train/memory.py), then the base controller
+        if cfg.echo_memory > 0:  # (train/residual.py): the inputs' order in SB3Policy
+            venv = EchoMemoryWrapper(venv, cfg.echo_memory)
+        if cfg.residual is not None:
+            venv = ResidualWrapper(venv, cfg.residual.base, cfg.residual.scale)
+        return venv
 
-    env = shaped(VecMonitor(remembering(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs,
-                                                  **control))))
+    env = shaped(VecMonitor(inputs(SURVecEnv(n_envs, scenario=source, **cfg.env_kwargs,
+                                             **control))))
     # the held-out env has the same wrapper chain (SB3 copies the VecNormalize statistics
     # along matching chains) and control period; its success and VecMonitor returns are
     # the env's own
-    eval_env = shaped(VecMonitor(remembering(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO,
-                                                       **control))))
+    eval_env = shaped(VecMonitor(inputs(SURVecEnv(EVAL_EPISODES, scenario=EVAL_SCENARIO,
+                                                  **control))))
     # what an SB3 zip of this run needs to act like the run (read by load_agent_file)
+    residual = cfg.residual.model_dump() if cfg.residual is not None else None
     (run_dir / "agent_io.json").write_text(json.dumps(
         {"frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
-         "echo_memory": cfg.echo_memory}) + "\n")
+         "echo_memory": cfg.echo_memory, "residual": residual}) + "\n")
     cls = {"ppo": PPO, "sac": SAC}[algo]
     checkpoint = _latest_checkpoint(run_dir) if resume else None
     if resume and checkpoint is None:
@@ -195,7 +201,8 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
         "name": algo, "version": "0", "seed": seed, "timesteps": int(model.num_timesteps),
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
         "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
-        "echo_memory": cfg.echo_memory, "hyperparams": cfg.model_dump(), "warm_start": warm,
+        "echo_memory": cfg.echo_memory, "residual": residual,
+        "hyperparams": cfg.model_dump(), "warm_start": warm,
         "pretrain": pretrained})
     (run_dir / "run.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     env.close()

@@ -69,6 +69,14 @@ class PretrainSpec(_Model):
     keep_decay_steps: int = Field(1_000_000, ge=1)
 
 
+class ResidualSpec(_Model):
+    """A learned correction on top of a classical controller (train/residual.py)."""
+
+    base: str = "smc-apf"  # a baseline name (baselines/, e.g. smc-apf, pid, fc, aco)
+    # the correction's reach: the action is clip(base + scale * correction, -1, 1)
+    scale: float = Field(0.5, gt=0.0, le=2.0)
+
+
 class TrainConfig(_Model):
     policy: str = "MlpPolicy"
     n_envs: int = Field(16, ge=1)
@@ -98,6 +106,9 @@ class TrainConfig(_Model):
     # (train.imitation.FreezeActor): for runs that start from a good actor (pretrain,
     # --init-from) and a critic that knows nothing
     freeze_actor_steps: int = Field(0, ge=0)
+    # the policy corrects a classical controller's action instead of acting alone
+    # (train/residual.py); None: a plain policy
+    residual: ResidualSpec | None = None
     hyperparams: dict[str, Any] = {}
 
 
@@ -133,12 +144,24 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
         raise ConfigError(f"{path} [{env_id}]: action_repeat sets the control period; do not "
                           "also give env_kwargs dt_s or substeps")
     # frame_stack and action_repeat change what one policy step sees or spans; each works
-    # alone, and echo_memory and pretrain assume neither (one 0.1 s step, one observation)
+    # alone, and echo_memory, pretrain and residual assume neither (one 0.1 s step, one
+    # observation)
     plain = [name for name, used in (("echo_memory", cfg.echo_memory > 0),
-                                     ("pretrain", cfg.pretrain is not None)) if used]
+                                     ("pretrain", cfg.pretrain is not None),
+                                     ("residual", cfg.residual is not None)) if used]
     step = [name for name, used in (("frame_stack", cfg.frame_stack > 1),
                                     ("action_repeat", cfg.action_repeat > 1)) if used]
     if len(step) > 1 or (step and plain):
         raise ConfigError(f"{path} [{env_id}]: {' and '.join(plain + step)} cannot be "
                           "combined")
+    # imitation would fit the correction to the teacher's whole action
+    if cfg.pretrain is not None and cfg.residual is not None:
+        raise ConfigError(f"{path} [{env_id}]: pretrain and residual cannot be combined")
+    if cfg.residual is not None:
+        from eval.policies import discover_baselines
+
+        if cfg.residual.base not in discover_baselines():
+            raise ConfigError(f"{path} [{env_id}]: residual.base must be a classical "
+                              f"controller ({', '.join(discover_baselines())}), got "
+                              f"{cfg.residual.base!r}")
     return cfg

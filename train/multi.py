@@ -217,7 +217,8 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
     cfg = _multi_config(hyperparams)
     unsupported = [name for name, on in (("action_repeat", cfg.action_repeat > 1),
                                          ("echo_memory", cfg.echo_memory > 0),
-                                         ("pretrain", cfg.pretrain is not None)) if on]
+                                         ("pretrain", cfg.pretrain is not None),
+                                         ("residual", cfg.residual is not None)) if on]
     if unsupported:
         from train.config import ConfigError
 

@@ -29,7 +29,8 @@ from train.agents import AGENTS_DIR, SHIPPED, SHIPPED_MULTI, load_agent_dir
 SELECTION = [f"procedural-medium@{s}" for s in range(700_000, 700_020)]
 PAPER = SHIPPED_SCENARIOS
 MULTI_SELECTION = [f"procedural-multi-medium@{s}" for s in range(800_000, 800_020)]
-RUN_FOLDERS = {"ppo": "ppo", "sac": "sac", "ppo-multi": "ppo_multi"}
+RUN_FOLDERS = {"ppo": "ppo", "sac": "sac", "ppo-multi": "ppo_multi", "ppo-residual": "ppo",
+               "sac-residual": "sac"}
 
 
 def evaluate(policy, scenarios, seeds=(0,)) -> dict:
@@ -69,7 +70,12 @@ def main(argv: list[str] | None = None) -> int:
     shipped = {**SHIPPED, **SHIPPED_MULTI}
     rows = []
     for run in sorted((args.runs / RUN_FOLDERS[args.algo]).glob("seed*")):
-        if not (run / "export" / "card.json").is_file():
+        card_file = run / "export" / "card.json"
+        if not card_file.is_file():
+            continue
+        # a residual name ships only residual runs, a plain name only plain ones
+        if bool(json.loads(card_file.read_text()).get("residual")) != \
+                args.algo.endswith("-residual"):
             continue
         policy = load_agent_dir(run / "export", name=args.algo)
         if multi:
@@ -103,7 +109,11 @@ def main(argv: list[str] | None = None) -> int:
                     "multi-robot section has the full protocol with confidence intervals.")
         second = "shipped multi scenarios, per-agent success"
     else:
-        what = f"{args.algo.upper()} on `SUR-Obstacles-v0`"
+        residual = json.loads((Path(best["run"]) / "export" / "card.json").read_text()).get(
+            "residual")
+        what = f"{s['algo'].upper()} on `SUR-Obstacles-v0`" + (
+            f", correcting `{residual['base']}` (action = clip(base + {residual['scale']} x "
+            "correction), train/residual.py)" if residual else "")
         envs = f"{s['n_envs']} envs"
         protocol = ("Selection set: 20 `procedural-medium` layouts (seeds 700000-700019), "
                     "one episode each; paper suite: the six shipped scenarios, seed 0. The "

@@ -1,0 +1,109 @@
+"""Residual agents: a learned correction added to a classical controller's command.
+
+The robot's action is ``clip(base + scale * clip(correction, -1, 1), -1, 1)``, where
+``base`` is the controller's action (by default the paper's SMC-APF) on the same
+observation and ``correction`` the network's output. The network also sees ``base`` (three
+more inputs, after the observation and any memory features), so it can learn where the
+controller's command is worth changing. This is residual policy learning (Silver et al.
+2018, "Residual Policy Learning"; Johannink et al. 2019): RL starts from the controller's
+behaviour, a zero correction, instead of from nothing. Why here: from scratch, PPO learned
+to pirouette so that its one beam sweeps round, and SAC learned to hold still (an agent
+that cannot yet avoid obstacles is better off not moving; docs/training.md). The
+controller already drives and avoids; RL has to make it better, not discover it.
+
+A residual agent knows what its controller knows (docs/baselines.md: SMC-APF uses the
+observation alone) and nothing more. Its results are the controller and the correction
+together, and reports name it as such (``ppo-residual``, ``sac-residual``).
+
+:class:`ResidualBase` runs the controller for a batch of robots (its memory follows each
+robot's episode); :class:`ResidualWrapper` puts it in a training ``VecEnv`` (below
+``VecNormalize``, which then normalises the base action like any other input);
+:class:`train.agents.SB3Policy` runs its own copy when acting.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnvWrapper
+
+ACTION_DIM = 3
+
+
+class ResidualBase:
+    """The controller under a residual agent, for a batch of robots."""
+
+    def __init__(self, base: str, scale: float):
+        from eval.policies import discover_baselines, load_policy
+
+        if not scale > 0:
+            raise ValueError(f"residual scale must be > 0, got {scale}")
+        if base not in discover_baselines():
+            raise ValueError(f"residual base must be a classical controller "
+                             f"({', '.join(discover_baselines())}), got {base!r}")
+        self.name = str(base)
+        self.scale = float(scale)
+        self.policy = load_policy(self.name)
+        if self.policy.needs_scenarios:  # the training env passes observations only
+            raise ValueError(f"residual base {base!r} needs each robot's scenario at reset; "
+                             "choose a controller that acts on the observation alone")
+        self.obs_dim = self.policy.obs_dim
+
+    def seen(self, obs: np.ndarray) -> np.ndarray:
+        """The env's observation (without features appended after it)."""
+        return np.asarray(obs, dtype=np.float64)[:, :self.obs_dim]
+
+    def reset(self, obs: np.ndarray, mask: np.ndarray | None = None) -> None:
+        self.policy.reset(self.seen(obs), mask=mask)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """The controller's actions [n, 3] in [-1, 1]; call once per env step."""
+        return np.clip(np.asarray(self.policy.act(self.seen(obs)), dtype=np.float64), -1, 1)
+
+    def combine(self, base_action: np.ndarray, correction: np.ndarray) -> np.ndarray:
+        correction = np.clip(np.asarray(correction, dtype=np.float64), -1.0, 1.0)
+        return np.clip(base_action + self.scale * correction, -1.0, 1.0)
+
+    def spec(self) -> dict:
+        """What a card or ``agent_io.json`` records to rebuild this base."""
+        return {"base": self.name, "scale": self.scale}
+
+
+class ResidualWrapper(VecEnvWrapper):
+    """A training ``VecEnv`` whose actions are corrections to ``base``'s and whose
+    observations end with ``base``'s action. A robot's controller starts afresh when its
+    episode ends; the terminal observation carries the base action of the step before
+    (the controller is not stepped on it)."""
+
+    def __init__(self, venv, base: str, scale: float):
+        from gymnasium import spaces
+
+        self.base = ResidualBase(base, scale)
+        space = venv.observation_space
+        space = spaces.Box(np.concatenate([space.low, -np.ones(ACTION_DIM, np.float32)]),
+                           np.concatenate([space.high, np.ones(ACTION_DIM, np.float32)]),
+                           dtype=np.float32)
+        super().__init__(venv, observation_space=space)
+        self._base_action = np.zeros((venv.num_envs, ACTION_DIM))
+
+    def _with_base(self, obs: np.ndarray) -> np.ndarray:
+        return np.concatenate([obs, self._base_action.astype(obs.dtype)], axis=1)
+
+    def reset(self) -> np.ndarray:
+        obs = self.venv.reset()
+        self.base.reset(obs)
+        self._base_action = self.base.act(obs)
+        return self._with_base(obs)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.venv.step_async(self.base.combine(self._base_action, actions))
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        if dones.any():
+            for i in np.flatnonzero(dones):
+                infos[i]["terminal_observation"] = np.concatenate(
+                    [infos[i]["terminal_observation"],
+                     self._base_action[i].astype(obs.dtype)])
+            self.base.reset(obs, mask=dones)
+        self._base_action = self.base.act(obs)
+        return self._with_base(obs), rewards, dones, infos
