@@ -40,9 +40,17 @@ def test_ship_copies_the_best_seed_with_a_card(two_seed_runs, tmp_path, monkeypa
                                     -r["selection"]["collision_rate"]))
     card = (folder / "card.md").read_text()
     assert f"shipped seed {best['seed']} (best of 2" in card
-    assert "`CMD`" in card and "- a note" in card and f"| {best['seed']} (shipped) |" in card
+    assert "`CMD`" in card and "- a note" in card and f"| seed{best['seed']} (shipped) |" in card
     # the shipped files are the best run's export, and load by name
     exported = json.loads((two_seed_runs / ship.RUN_FOLDERS[algo] / f"seed{best['seed']}"
                            / "export" / "card.json").read_text())
     assert json.loads((folder / "card.json").read_text())["sha256"] == exported["sha256"]
     assert train.agents.load_agent(algo).obs_dim == 28
+
+
+def test_a_residual_name_ships_only_residual_runs(two_seed_runs, tmp_path, monkeypatch):
+    """The tiny runs are plain PPO: shipping them as ppo-residual finds no run."""
+    monkeypatch.setattr(ship, "AGENTS_DIR", tmp_path / "agents")
+    with pytest.raises(SystemExit, match="no exported runs"):
+        ship.main(["--algo", "ppo-residual", "--runs", str(two_seed_runs)])
+    assert not (tmp_path / "agents").exists()

@@ -127,8 +127,12 @@ def test_hyperparameter_file_errors_name_the_problem(tmp_path):
         load_config("ppo", bad)
     with pytest.raises(ConfigError, match="not found"):
         load_config("ppo", tmp_path / "missing.yml")
-    for algo in ("ppo", "sac"):  # the shipped files are valid
-        assert load_config(algo).n_timesteps > 0
+    from train.config import HYPERPARAMS_DIR
+
+    shipped = sorted(HYPERPARAMS_DIR.glob("*.yml"))
+    assert len(shipped) >= 5
+    for path in shipped:  # the shipped files are valid (ppo.yml, ppo-residual.yml, ...)
+        assert load_config(path.stem.split("-")[0], path).n_timesteps > 0
 
 
 def test_tightened_layouts_are_valid_and_near_the_surface():

@@ -33,6 +33,13 @@ def _configure_threads(torch_threads: int) -> None:
     torch.set_num_threads(torch_threads)
 
 
+def _shown_path(path: str | Path) -> str:
+    """``path`` relative to the repository when inside it (cards name repo files so)."""
+    resolved = Path(path).resolve()
+    root = Path(__file__).resolve().parent.parent
+    return str(resolved.relative_to(root)) if resolved.is_relative_to(root) else str(path)
+
+
 def _git_commit() -> str:
     try:
         return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
@@ -191,7 +198,8 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     summary = {
         "algo": algo, "seed": seed, "timesteps": int(model.num_timesteps),
         "resumed_from_steps": done_steps, "wall_time_s": round(wall, 1), "n_envs": n_envs,
-        "hyperparams_file": str(hyperparams or f"train/hyperparams/{algo}.yml"),
+        "hyperparams_file": _shown_path(hyperparams) if hyperparams
+        else f"train/hyperparams/{algo}.yml",
         "config": cfg.model_dump(), "commit": _git_commit(), "warm_start": warm,
         "pretrain": pretrained,
         "held_out_eval": {"scenario": EVAL_SCENARIO, "seed": EVAL_SEED,

@@ -135,10 +135,10 @@ def main(argv: list[str] | None = None) -> int:
         *([f"- {args.note}"] if args.note else []), "",
         "```json", json.dumps(s["config"], indent=2), "```", "",
         "## Evaluation (deterministic actions)", "", protocol, "",
-        "| seed | timesteps | wall time (min) | selection success | selection collisions | "
+        "| run | timesteps | wall time (min) | selection success | selection collisions | "
         f"{second} |", "|---|---:|---:|---:|---:|---:|"]
     for r in rows:
-        lines.append(f"| {r['seed']}{' (shipped)' if r is best else ''} | "
+        lines.append(f"| {Path(r['run']).name}{' (shipped)' if r is best else ''} | "
                      f"{r['summary']['timesteps']:,} | {r['summary']['wall_time_s'] / 60:.1f} | "
                      f"{r['selection']['success_rate']:.2f} | "
                      f"{r['selection']['collision_rate']:.2f} | "
