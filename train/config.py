@@ -72,7 +72,9 @@ class PretrainSpec(_Model):
 class ResidualSpec(_Model):
     """A learned correction on top of a classical controller (train/residual.py)."""
 
-    base: str = "smc-apf"  # a baseline name (baselines/, e.g. smc-apf, pid, fc, aco)
+    # a baseline that acts on the observation alone: smc-apf, pid or fc (not aco, whose
+    # reset needs the map)
+    base: str = "smc-apf"
     # the correction's reach: the action is clip(base + scale * correction, -1, 1)
     scale: float = Field(0.5, gt=0.0, le=2.0)
 
