@@ -132,6 +132,7 @@ SUR-Obstacles-v0:
      "pretrain and residual cannot be combined"),
     ("residual: {base: smc-apf}\n  frame_stack: 4", "residual and frame_stack cannot"),
     ("residual: {base: ppo}", "residual.base must be a classical controller"),
+    ("residual: {base: aco}", "'aco' needs each robot's scenario"),
     ("residual: {base: smc-apf, scale: 0}", "residual.scale"),
 ])
 def test_residual_settings_that_cannot_work_are_refused_by_name(tmp_path, block, message):

@@ -160,10 +160,10 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
     if cfg.pretrain is not None and cfg.residual is not None:
         raise ConfigError(f"{path} [{env_id}]: pretrain and residual cannot be combined")
     if cfg.residual is not None:
-        from eval.policies import discover_baselines
+        from train.residual import load_base
 
-        if cfg.residual.base not in discover_baselines():
-            raise ConfigError(f"{path} [{env_id}]: residual.base must be a classical "
-                              f"controller ({', '.join(discover_baselines())}), got "
-                              f"{cfg.residual.base!r}")
+        try:
+            load_base(cfg.residual.base)
+        except ValueError as err:
+            raise ConfigError(f"{path} [{env_id}]: {err}") from None
     return cfg

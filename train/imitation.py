@@ -101,6 +101,7 @@ def collect(model, env, teacher, n_steps: int, teacher_mix: float,
     buffer = getattr(model, "replay_buffer", None)
     normalize = unwrap_vec_normalize(env)
     n = env.num_envs
+
     def original(obs):  # what the env gave, before VecNormalize
         return normalize.get_original_obs() if normalize is not None else obs
 

@@ -19,12 +19,12 @@ runs its own copy when acting, so an exported agent sees what it saw in training
 from __future__ import annotations
 
 import numpy as np
-from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from baselines.avoidance import SonarMemory
 from baselines.common import decode, reset_mask, sensor_geometry
 from sur_gym.sensor import SensorConfig
 from sur_gym.world import observation_layout
+from train.vec_env import AppendedInputsWrapper
 
 FEATURES_PER_POINT = 4  # body-frame offset (3) and a valid flag
 
@@ -77,34 +77,13 @@ class EchoMemoryFeatures:
         return out.reshape(len(obs), self.size).astype(np.float32)
 
 
-class EchoMemoryWrapper(VecEnvWrapper):
+class EchoMemoryWrapper(AppendedInputsWrapper):
     """Appends :class:`EchoMemoryFeatures` to every observation of a ``VecEnv``. A robot's
     map is forgotten when its episode ends; the terminal observation carries the
     features of the step before (the map is not folded twice)."""
 
     def __init__(self, venv, points: int, dt_s: float = 0.1):
-        from gymnasium import spaces
-
         self.features = EchoMemoryFeatures(points, dt_s=dt_s)
-        base = venv.observation_space
-        unbounded = np.full(self.features.size, np.inf, dtype=np.float32)
-        space = spaces.Box(np.concatenate([base.low, -unbounded]),
-                           np.concatenate([base.high, unbounded]), dtype=np.float32)
-        super().__init__(venv, observation_space=space)
-        self._last = np.zeros((venv.num_envs, self.features.size), np.float32)
-
-    def reset(self) -> np.ndarray:
-        obs = self.venv.reset()
-        self.features.reset(n=len(obs))
-        self._last = self.features.update(obs)
-        return np.concatenate([obs, self._last], axis=1)
-
-    def step_wait(self):
-        obs, rewards, dones, infos = self.venv.step_wait()
-        if dones.any():
-            self.features.reset(dones)
-            for i in np.flatnonzero(dones):
-                infos[i]["terminal_observation"] = np.concatenate(
-                    [infos[i]["terminal_observation"], self._last[i]])
-        self._last = self.features.update(obs)
-        return np.concatenate([obs, self._last], axis=1), rewards, dones, infos
+        super().__init__(venv, self.features.size,
+                         lambda obs, mask: self.features.reset(mask, n=len(obs)),
+                         self.features.update)

@@ -24,28 +24,37 @@ robot's episode); :class:`ResidualWrapper` puts it in a training ``VecEnv`` (bel
 from __future__ import annotations
 
 import numpy as np
-from stable_baselines3.common.vec_env import VecEnvWrapper
+
+from train.vec_env import AppendedInputsWrapper
 
 ACTION_DIM = 3
+
+
+def load_base(name: str):
+    """The controller ``name`` as a residual base, or a ``ValueError`` saying why it cannot
+    be one: not a baseline, or a planner whose reset needs the map (the training env
+    passes observations only)."""
+    from eval.policies import discover_baselines, load_policy
+
+    if name not in discover_baselines():
+        raise ValueError(f"residual.base must be a classical controller "
+                         f"({', '.join(discover_baselines())}), got {name!r}")
+    policy = load_policy(name)
+    if policy.needs_scenarios:
+        raise ValueError(f"residual.base {name!r} needs each robot's scenario at reset; "
+                         "choose a controller that acts on the observation alone")
+    return policy
 
 
 class ResidualBase:
     """The controller under a residual agent, for a batch of robots."""
 
     def __init__(self, base: str, scale: float):
-        from eval.policies import discover_baselines, load_policy
-
         if not scale > 0:
             raise ValueError(f"residual scale must be > 0, got {scale}")
-        if base not in discover_baselines():
-            raise ValueError(f"residual base must be a classical controller "
-                             f"({', '.join(discover_baselines())}), got {base!r}")
         self.name = str(base)
         self.scale = float(scale)
-        self.policy = load_policy(self.name)
-        if self.policy.needs_scenarios:  # the training env passes observations only
-            raise ValueError(f"residual base {base!r} needs each robot's scenario at reset; "
-                             "choose a controller that acts on the observation alone")
+        self.policy = load_base(self.name)
         self.obs_dim = self.policy.obs_dim
 
     def seen(self, obs: np.ndarray) -> np.ndarray:
@@ -68,42 +77,15 @@ class ResidualBase:
         return {"base": self.name, "scale": self.scale}
 
 
-class ResidualWrapper(VecEnvWrapper):
+class ResidualWrapper(AppendedInputsWrapper):
     """A training ``VecEnv`` whose actions are corrections to ``base``'s and whose
     observations end with ``base``'s action. A robot's controller starts afresh when its
     episode ends; the terminal observation carries the base action of the step before
     (the controller is not stepped on it)."""
 
     def __init__(self, venv, base: str, scale: float):
-        from gymnasium import spaces
-
         self.base = ResidualBase(base, scale)
-        space = venv.observation_space
-        space = spaces.Box(np.concatenate([space.low, -np.ones(ACTION_DIM, np.float32)]),
-                           np.concatenate([space.high, np.ones(ACTION_DIM, np.float32)]),
-                           dtype=np.float32)
-        super().__init__(venv, observation_space=space)
-        self._base_action = np.zeros((venv.num_envs, ACTION_DIM))
-
-    def _with_base(self, obs: np.ndarray) -> np.ndarray:
-        return np.concatenate([obs, self._base_action.astype(obs.dtype)], axis=1)
-
-    def reset(self) -> np.ndarray:
-        obs = self.venv.reset()
-        self.base.reset(obs)
-        self._base_action = self.base.act(obs)
-        return self._with_base(obs)
+        super().__init__(venv, ACTION_DIM, self.base.reset, self.base.act, bound=1.0)
 
     def step_async(self, actions: np.ndarray) -> None:
-        self.venv.step_async(self.base.combine(self._base_action, actions))
-
-    def step_wait(self):
-        obs, rewards, dones, infos = self.venv.step_wait()
-        if dones.any():
-            for i in np.flatnonzero(dones):
-                infos[i]["terminal_observation"] = np.concatenate(
-                    [infos[i]["terminal_observation"],
-                     self._base_action[i].astype(obs.dtype)])
-            self.base.reset(obs, mask=dones)
-        self._base_action = self.base.act(obs)
-        return self._with_base(obs), rewards, dones, infos
+        self.venv.step_async(self.base.combine(self.last, actions))

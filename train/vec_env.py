@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from sur_gym.envs.sur_obstacles_v0 import SURObstaclesVectorEnv
 
@@ -72,3 +72,42 @@ class SURVecEnv(VecEnv):
 
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [None] * self.num_envs
+
+
+class AppendedInputsWrapper(VecEnvWrapper):
+    """Appends ``size`` per-robot inputs to every observation of a ``VecEnv``: the
+    policy-side state a learned agent keeps (a sonar map, a controller's action).
+    ``restart(obs, mask)`` starts the robots in ``mask`` afresh (all of them on ``reset``);
+    ``inputs(obs)`` steps every robot once and returns its inputs ``[n, size]``. A robot's
+    terminal observation carries the inputs of the step before: the state is not stepped
+    on it. ``bound`` is the inputs' range in the observation space."""
+
+    def __init__(self, venv, size: int, restart, inputs, bound: float = np.inf):
+        from gymnasium import spaces
+
+        base, limit = venv.observation_space, np.full(size, bound, dtype=np.float32)
+        space = spaces.Box(np.concatenate([base.low, -limit]),
+                           np.concatenate([base.high, limit]), dtype=np.float32)
+        super().__init__(venv, observation_space=space)
+        self._restart, self._inputs = restart, inputs
+        self.last = np.zeros((venv.num_envs, size))  # the inputs of the latest step
+
+    def _joined(self, obs: np.ndarray) -> np.ndarray:
+        return np.concatenate([obs, self.last.astype(obs.dtype)], axis=1)
+
+    def reset(self) -> np.ndarray:
+        obs = self.venv.reset()
+        self._restart(obs, np.ones(len(obs), dtype=bool))
+        self.last = self._inputs(obs)
+        return self._joined(obs)
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        if dones.any():
+            for i in np.flatnonzero(dones):
+                terminal = infos[i]["terminal_observation"]
+                infos[i]["terminal_observation"] = np.concatenate(
+                    [terminal, self.last[i].astype(terminal.dtype)])
+            self._restart(obs, dones)
+        self.last = self._inputs(obs)
+        return self._joined(obs), rewards, dones, infos
