@@ -496,7 +496,8 @@ class IdealPath:
         return out
 
 
-def _admissible(point: np.ndarray, rows: np.ndarray, clearance_m: float, lo, hi) -> np.ndarray:
+def admissible_point(point: np.ndarray, rows: np.ndarray, clearance_m: float, lo, hi
+                     ) -> np.ndarray:
     """The nearest point to ``point`` that keeps the clearance (pushed out along the
     normals of the rows it is too close to, and into the box)."""
     moved = np.array([point], dtype=float)
@@ -504,27 +505,37 @@ def _admissible(point: np.ndarray, rows: np.ndarray, clearance_m: float, lo, hi)
     return moved[0]
 
 
-def compute_ideal_path(scenario, robot: int = 0, clearance_m: float = IDEAL_CLEARANCE_M
-                       ) -> IdealPath:
-    """The ideal trajectory of robot ``robot`` of ``scenario`` (see the module docstring);
-    :func:`ideal_path` caches it."""
-    rows = static_rows(scenario.obstacles)
-    lo, hi = centre_box(scenario.bounds)
-    via = scenario.path_array(robot).copy()
+def path_around(waypoints: np.ndarray, rows: np.ndarray, clearance_m: float,
+                box: tuple[np.ndarray, np.ndarray], label: str = "the path") -> IdealPath:
+    """The construction of the module docstring for any map: the shortest path through
+    ``waypoints`` [W, 3] that keeps ``clearance_m`` from obstacle table ``rows`` and the
+    hull centre inside ``box`` (lower and upper corner); ``label`` names it in a warning.
+    A planner (``baselines.oracle``) calls it with a map of its own."""
+    lo, hi = box
+    via = np.array(waypoints, dtype=float)
     for k in range(1, len(via) - 1):
-        via[k] = _admissible(via[k], rows, clearance_m, lo, hi)
+        via[k] = admissible_point(via[k], rows, clearance_m, lo, hi)
     path, alternatives, complete = [via[:1]], [], True
     for k, (a, b) in enumerate(zip(via[:-1], via[1:])):
         detours = _leg_detours(a, b, rows, clearance_m, lo, hi)
         if not detours:
-            warnings.warn(f"scenario {scenario.name!r}, robot {robot}: no path from waypoint "
-                          f"{k} to {k + 1} keeps {clearance_m:g} m from the static "
-                          f"obstacles; its ideal-trajectory errors are NaN", stacklevel=2)
+            warnings.warn(f"{label}: no path from waypoint {k} to {k + 1} keeps "
+                          f"{clearance_m:g} m from the static obstacles; its ideal-trajectory "
+                          f"errors are NaN", stacklevel=3)
             complete = False
             detours = [np.stack([a, b])]
         path.append(detours[0][1:])
         alternatives += detours[1:]
     return IdealPath(np.concatenate(path), tuple(alternatives), via, clearance_m, complete)
+
+
+def compute_ideal_path(scenario, robot: int = 0, clearance_m: float = IDEAL_CLEARANCE_M
+                       ) -> IdealPath:
+    """The ideal trajectory of robot ``robot`` of ``scenario`` (see the module docstring);
+    :func:`ideal_path` caches it."""
+    return path_around(scenario.path_array(robot), static_rows(scenario.obstacles),
+                       clearance_m, centre_box(scenario.bounds),
+                       f"scenario {scenario.name!r}, robot {robot}")
 
 
 _CACHE: dict[tuple[int, int], tuple[weakref.ref, IdealPath]] = {}

@@ -1,0 +1,783 @@
+"""Oracle: a privileged planner-controller that knows the whole scenario (a feasibility check).
+
+Not a fair competitor: it answers "can this layout be solved at all?", so that a suite
+holds only layouts some controller can solve and a sensor-only policy's failures mean
+something. The leaderboard ranks it on its own privileged track.
+
+What it knows, beyond the observation: at ``reset`` each robot's scenario, all of it: the
+bounds, every static obstacle, every moving obstacle's motion (deterministic in time, see
+:mod:`sur_gym.obstacles`; the oracle keeps its own clock from the reset) and the mean
+current. It does not know an episode's random draws (current fluctuations, force noise,
+parameter spread), nor where other robots will go.
+
+Plan, at reset (once per scenario and robot). Every static obstacle, and every linear
+mover at the point R where it stops, becomes a pillar over the full depth; the plan is
+the shortest path through the reference waypoints that keeps hull radius +
+``plan_margins_m[k]`` from those pillars and hull radius + ``wall_margin_m`` from the walls
+(:func:`sur_gym.ideal.compute_ideal_path` on that map), trying the margins in turn. The
+procedural generator keeps pillars 0.84 m apart (hull diameter + 0.3 m), so a margin of
+0.15 m always leaves a passage there; the true shapes are tried next, then the reference
+itself. The plan is resampled evenly (at most ``resample_m`` apart).
+
+Timing, every step: candidate speeds along the plan (``speeds_mps``, backing up
+included, each capped where the plan turns sharply); for each, the robot's arc length
+over ``horizon_s`` with a first-order speed response, and every mover's true position at
+the same times; the fastest candidate that keeps ``mover_margin_m`` of clearance from
+every mover over the horizon, or, if none does, the one with the most.
+
+Tracking: a velocity controller. The desired ground velocity points at the plan point
+``lookahead_m`` ahead of the robot's projection on the plan (or along the plan, when
+stopping or backing up); the force it needs (the velocity error over
+``velocity_time_constant_s`` with an integral, plus the drag at the desired velocity
+through the water, with the scenario's mean current) sets the desired heading and pitch
+(thrust acts along the hull's axis) and the surge command; heading and pitch follow
+through the nominal plane models (:mod:`baselines.plane`). Batched over robots with
+numpy: the per-robot Python work is at reset only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from baselines.base import Policy, register_policy
+from baselines.common import decode, reset_mask, unit, wrap
+from baselines.guidance import mix_commands
+from baselines.plane import PlaneModel
+from sur_gym.ideal import (
+    admissible_point,
+    centre_box,
+    clearances,
+    line_intervals,
+    path_around,
+    push_out,
+)
+from sur_gym.obstacles import (
+    KIND_CYLINDER,
+    MOTION_CIRCLE,
+    MOTION_LINEAR,
+    MOTION_STATIC,
+    O_HALF_HEIGHT,
+    O_KIND,
+    O_MOTION,
+    O_PERIOD,
+    O_Q,
+    O_R,
+    O_RADIUS,
+    O_SPEED,
+    OBSTACLE_FIELDS,
+    pack_obstacle,
+)
+from sur_gym.parameters import DEFAULT_PARAMS, HULL_RADIUS_M, SURParams
+from sur_gym.sensor import SensorConfig
+
+#: half-height of a pillar: taller than any water column a scenario can hold
+_PILLAR_HALF_HEIGHT_M = 1.0e4
+
+
+@dataclasses.dataclass(frozen=True)
+class OracleConfig:
+    """Planner, timing and tracking settings (lengths m, speeds m/s, times s)."""
+
+    plan_margins_m: tuple[float, ...] = (0.15, 0.1, 0.05)  # beyond the hull, tried in turn
+    wall_margin_m: float = 0.1  # beyond the hull, where the waypoints allow it
+    resample_m: float = 0.1
+    shortcut_m: float = 1.5  # longest stretch of the plan a straight chord may replace
+    shortcut_slack_m: float = 0.03
+    smoothing_passes: int = 30
+    max_slope: float = 0.35  # a plan over or under an obstacle climbs at most this much ...
+    slope_run_m: float = 0.3  # ... over this run, else the pillar map is used
+    cruise_speed_mps: float = 0.25
+    min_corner_speed_mps: float = 0.05
+    curvature_window_m: float = 0.4
+    lateral_accel_mps2: float = 0.03
+    timing_cell_m: float = 0.025  # the passage table: arc-length cells ...
+    timing_step_s: float = 0.4  # ... and time steps
+    backing_cells: int = 2  # the table may back up this many cells a step
+    timing_margins_m: tuple[float, ...] = (0.25, 0.15, 0.08)  # hull to mover, in turn
+    speeds_mps: tuple[float, ...] = (-0.15, -0.05, 0.0, 0.05, 0.1, 0.15, 0.2, 0.25)
+    horizon_s: float = 8.0
+    horizon_step_s: float = 0.5
+    speed_time_constant_s: float = 1.0  # first-order response assumed in the prediction
+    mover_margin_m: float = 0.2  # hull surface to mover surface, to choose a speed ...
+    mover_keep_margin_m: float = 0.05  # ... and to keep the last one
+    lead_m: float = 0.15  # the desired velocity follows the plan's tangent this far ahead
+    cross_gain_per_s: float = 0.5  # pull onto the plan per m of distance from it ...
+    max_cross_speed_mps: float = 0.1  # ... up to this speed
+    window_back_m: float = 0.3  # the projection on the plan searches this far back ...
+    window_ahead_m: float = 1.5  # ... and this far ahead of the last one
+    velocity_time_constant_s: float = 0.6
+    velocity_integral_per_s: float = 0.5
+    velocity_integral_limit_mps: float = 0.1
+    heading_from_force_n: float = 0.3  # below this horizontal force, hold the plan heading
+    reverse_hysteresis: float = 0.3  # cosine past 90 degrees that flips forward/backward
+    min_alignment: float = 0.15  # the speed limit's factor for a hull across the plan
+    yaw_bandwidth_radps: float = 2.0
+    pitch_bandwidth_radps: float = 2.0
+    max_pitch_rad: float = 0.45
+    max_yaw_command: float = 0.6
+
+
+# ----- the map and the plan ------------------------------------------------------------
+def map_rows(scenario, pillars: bool) -> np.ndarray:
+    """The planning map as rows of the obstacle table: every static obstacle and every
+    linear mover at the point R where it stops, as it is or (``pillars``) as a pillar
+    over the full depth."""
+    rows = []
+    for ob in scenario.obstacles:
+        row = pack_obstacle(ob)
+        if ob.motion.type == "linear":
+            row[O_Q:O_Q + 3] = row[O_R:O_R + 3]
+        elif ob.is_moving:
+            continue
+        row[O_MOTION] = MOTION_STATIC
+        if pillars:
+            row[O_KIND] = KIND_CYLINDER
+            row[O_HALF_HEIGHT] = _PILLAR_HALF_HEIGHT_M
+        rows.append(row)
+    return np.array(rows, dtype=float).reshape(-1, OBSTACLE_FIELDS)
+
+
+def mover_rows(scenario) -> np.ndarray:
+    """The moving obstacles (rows of the obstacle table)."""
+    rows = [pack_obstacle(ob) for ob in scenario.obstacles if ob.is_moving]
+    return np.array(rows, dtype=float).reshape(-1, OBSTACLE_FIELDS)
+
+
+def _planning_box(scenario, robot: int, wall_margin_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The hull-centre box shrunk by ``wall_margin_m``, but never past the start or a
+    waypoint."""
+    lo, hi = centre_box(scenario.bounds)
+    points = np.vstack([scenario.robot_start(robot), scenario.path_array(robot)])
+    return (np.minimum(lo + wall_margin_m, points.min(axis=0)),
+            np.maximum(hi - wall_margin_m, points.max(axis=0)))
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanMaps:
+    """The planning map twice (:func:`map_rows`): as it is and as pillars, and the box."""
+
+    true_rows: np.ndarray
+    pillar_rows: np.ndarray
+    box: tuple[np.ndarray, np.ndarray]
+
+    def rows(self, pillars: bool) -> np.ndarray:
+        return self.pillar_rows if pillars else self.true_rows
+
+
+def _clear(points: np.ndarray, rows: np.ndarray, clearance_m: float) -> bool:
+    return not len(rows) or bool(clearances(points, rows).min() >= clearance_m - 1e-6)
+
+
+def _pushed_waypoint(point: np.ndarray, maps: PlanMaps, margins: Sequence[float]
+                     ) -> np.ndarray:
+    """A reference waypoint moved out to the largest margin it can keep from the pillars
+    (else from the true shapes; else left where it is)."""
+    for pillars in (True, False):
+        rows = maps.rows(pillars)
+        for margin in margins:
+            moved = admissible_point(point, rows, HULL_RADIUS_M + margin, *maps.box)
+            if _clear(moved[None], rows, HULL_RADIUS_M + margin):
+                return moved
+    return point
+
+
+def _leg(start: np.ndarray, end: np.ndarray, maps: PlanMaps, config: OracleConfig,
+         pillars_first: bool) -> tuple[np.ndarray, float, bool]:
+    """One leg of the plan: (path [K, 3], clearance, on the pillar map), the largest
+    margin first, on one map and then the other (a true-shape detour over or under an
+    obstacle only if it is no steeper than ``max_slope``); the straight leg if none."""
+    ends = np.stack([start, end])
+    for pillars in (pillars_first, not pillars_first):
+        rows = maps.rows(pillars)
+        for margin in config.plan_margins_m:
+            clearance = HULL_RADIUS_M + margin
+            if not _clear(ends, rows, clearance):
+                continue
+            with warnings.catch_warnings():  # no detour at this margin: try the next
+                warnings.simplefilter("ignore")
+                leg = path_around(ends, rows, clearance, maps.box)
+            if leg.complete and (pillars or max_slope(resample(leg.path_m, config.resample_m),
+                                                      config.slope_run_m) <= config.max_slope):
+                return leg.path_m, clearance, pillars
+    return ends, HULL_RADIUS_M, False
+
+
+def shortcut(plan: np.ndarray, clearance_m: np.ndarray, pillars: np.ndarray, maps: PlanMaps,
+             max_chord_m: float, slack_m: float) -> np.ndarray:
+    """``plan`` [P, 3] with every stretch up to ``max_chord_m`` long that a straight chord
+    can replace replaced by it, greedily from the start: removes the spikes a pushed-out
+    waypoint leaves between two obstacles while keeping the reference's larger shape. A
+    chord keeps the smallest clearance of the points it replaces (``clearance_m`` [P]) on
+    the pillar map if they all were on it (``pillars`` [P]), less ``slack_m`` (the relaxed
+    plan itself cuts its sharpest turns by about 2 cm); the box is convex."""
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(plan, axis=0), axis=1))])
+    kept, i = [0], 0
+    while i < len(plan) - 1:
+        ends = np.arange(i + 1, max(i + 2, int(np.searchsorted(arc, arc[i] + max_chord_m,
+                                                               "right"))))
+        ends = ends[ends < len(plan)]
+        chords = plan[ends] - plan[i]
+        lengths = np.maximum(np.linalg.norm(chords, axis=1), 1e-12)
+        need = np.minimum.accumulate(clearance_m[i + 1:ends[-1] + 1]) - slack_m
+        on_pillars = np.logical_and.accumulate(pillars[i + 1:ends[-1] + 1])
+        clear = np.ones(len(ends), dtype=bool)
+        for use_pillars in (True, False):
+            rows = maps.rows(use_pillars)
+            which = on_pillars == use_pillars
+            if len(rows) and which.any():
+                gap = line_intervals(rows, np.repeat(plan[i:i + 1], which.sum(), 0),
+                                     chords[which] / lengths[which, None], lengths[which],
+                                     0.0)[0].min(axis=1)
+                clear[which] = gap >= need[which]
+        i = int(ends[np.flatnonzero(clear)[-1]]) if clear.any() else i + 1
+        kept.append(i)
+    return np.asarray(kept)
+
+
+def smooth(plan: np.ndarray, clearance_m: np.ndarray, pillars: np.ndarray, maps: PlanMaps,
+           iterations: int) -> np.ndarray:
+    """``plan`` [P, 3] (about evenly spaced) with its corners rounded: ``iterations``
+    passes of moving every inner point halfway to the mean of its neighbours, each
+    followed by a push back out to the point's own clearance on its own map (a kink
+    becomes an arc of a few tenths of a metre, which the hull follows without stopping
+    to turn)."""
+    out = np.array(plan, dtype=float)
+    lo, hi = (np.asarray(c, dtype=float) for c in maps.box)
+    groups = [(np.flatnonzero((clearance_m[1:-1] == c) & (pillars[1:-1] == f)) + 1, c, f)
+              for c, f in {(c, f) for c, f in zip(clearance_m[1:-1], pillars[1:-1])}]
+    for _ in range(iterations):
+        out[1:-1] += 0.5 * (0.5 * (out[:-2] + out[2:]) - out[1:-1])
+        for index, clearance, on_pillars in groups:
+            rows = maps.rows(bool(on_pillars))
+            if len(rows):
+                part = np.ascontiguousarray(out[index])
+                push_out(part, rows, float(clearance), lo, hi, 4)
+                out[index] = part
+    return out
+
+
+def max_slope(plan: np.ndarray, run_m: float) -> float:
+    """The steepest climb or dive of ``plan`` (rise over horizontal run) over ``run_m``."""
+    spacing = max(float(np.linalg.norm(plan[1] - plan[0])), 1e-9) if len(plan) > 1 else 1.0
+    step = max(1, int(round(run_m / spacing)))
+    if len(plan) <= step:
+        return 0.0
+    delta = plan[step:] - plan[:-step]
+    return float((np.abs(delta[:, 2]) / np.maximum(np.hypot(delta[:, 0], delta[:, 1]),
+                                                   1e-9)).max())
+
+
+def plan_path(scenario, robot: int = 0, config: OracleConfig = OracleConfig(),
+              pillars_first: bool = True) -> np.ndarray:
+    """A static plan [P, 3] for robot ``robot`` (module docstring): every leg on the
+    pillar map if it can be (``pillars_first``), else on the true shapes first."""
+    maps = PlanMaps(map_rows(scenario, False), map_rows(scenario, True),
+                    _planning_box(scenario, robot, config.wall_margin_m))
+    reference = scenario.path_array(robot)
+    via = [scenario.robot_start(robot),
+           *[_pushed_waypoint(w, maps, config.plan_margins_m) for w in reference[1:-1]],
+           reference[-1]]
+    points, clearance, pillars = [via[0][None]], [np.array([HULL_RADIUS_M])], [np.array([True])]
+    for a, b in zip(via[:-1], via[1:]):
+        leg, leg_clearance, on_pillars = _leg(a, b, maps, config, pillars_first)
+        leg = resample(leg, config.resample_m)[1:]
+        points.append(leg)
+        clearance.append(np.full(len(leg), leg_clearance))
+        pillars.append(np.full(len(leg), on_pillars))
+    plan, clearance, pillars = (np.concatenate(x) for x in (points, clearance, pillars))
+    clearance[0] = clearance[1] if len(clearance) > 1 else clearance[0]
+    kept = shortcut(plan, clearance, pillars, maps, config.shortcut_m, config.shortcut_slack_m)
+    # carry each kept point's own clearance and map along the resampled chords
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(plan[kept], axis=0),
+                                                          axis=1))])
+    even = resample(plan[kept], config.resample_m)
+    at = np.searchsorted(arc, np.linspace(0.0, arc[-1], len(even)), "right") - 1
+    source = kept[np.clip(at + 1, 0, len(kept) - 1)]
+    return smooth(even, clearance[source], pillars[source], maps, config.smoothing_passes)
+
+
+def resample(polyline: np.ndarray, spacing_m: float) -> np.ndarray:
+    """``polyline`` [N, 3] at evenly spaced arc lengths at most ``spacing_m`` apart (the
+    vertices in between are dropped: chords of an arc of radius R sit at most
+    spacing^2 / (8 R) inside it)."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(polyline, axis=0), axis=1))])
+    count = max(1, math.ceil(s[-1] / spacing_m))
+    at = np.linspace(0.0, s[-1], count + 1)
+    return np.stack([np.interp(at, s, polyline[:, k]) for k in range(3)], axis=1)
+
+
+# ----- batched geometry ----------------------------------------------------------------
+def mover_centres(rows: np.ndarray, t_s: np.ndarray) -> np.ndarray:
+    """Centres [n, H, M, 3] of obstacles ``rows`` [n, M, F] at times ``t_s`` [n, H]: the
+    motions of :func:`sur_gym.obstacles.obstacle_center`, vectorised."""
+    q = rows[:, None, :, O_Q:O_Q + 3]
+    r = rows[:, None, :, O_R:O_R + 3]
+    motion = rows[:, None, :, O_MOTION]
+    t = t_s[:, :, None]
+    d = r - q
+    length = np.linalg.norm(d, axis=-1)
+    safe_length = np.maximum(length, 1e-12)
+    travelled = rows[:, None, :, O_SPEED] * t
+    phase = np.mod(travelled, 2.0 * safe_length)
+    along = np.where(motion == MOTION_LINEAR, np.minimum(travelled, length),
+                     np.where(phase <= length, phase, 2.0 * safe_length - phase))
+    straight = q + d * (along / safe_length)[..., None]
+    orbit = np.hypot(q[..., 0] - r[..., 0], q[..., 1] - r[..., 1])
+    period = np.where(motion == MOTION_CIRCLE, rows[:, None, :, O_PERIOD], 1.0)
+    angle = np.arctan2(q[..., 1] - r[..., 1], q[..., 0] - r[..., 0]) + 2.0 * np.pi * t / period
+    circle = np.stack([r[..., 0] + orbit * np.cos(angle), r[..., 1] + orbit * np.sin(angle),
+                       np.broadcast_to(q[..., 2], angle.shape)], axis=-1)
+    centre = np.where((motion == MOTION_CIRCLE)[..., None], circle, straight)
+    return np.where((motion == MOTION_STATIC)[..., None], np.broadcast_to(q, centre.shape),
+                    centre)
+
+
+def surface_distances(points: np.ndarray, centres: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Distances from ``points`` to obstacle surfaces (broadcast shapes [..., 3]; ``rows``
+    broadcast [..., F]): :func:`sur_gym.obstacles.surface_distance`, vectorised."""
+    delta = points - centres
+    radius = rows[..., O_RADIUS]
+    sphere = np.linalg.norm(delta, axis=-1) - radius
+    dr = np.hypot(delta[..., 0], delta[..., 1]) - radius
+    dz = np.abs(delta[..., 2]) - rows[..., O_HALF_HEIGHT]
+    outside = np.sqrt(np.maximum(dr, 0.0) ** 2 + np.maximum(dz, 0.0) ** 2)
+    cylinder = np.where((dr <= 0.0) & (dz <= 0.0), np.maximum(dr, dz), outside)
+    return np.where(rows[..., O_KIND] == KIND_CYLINDER, cylinder, sphere)
+
+
+NO_PASSAGE = -128  # a passage-table entry from which the target cannot be reached in time
+
+
+def passage_table(plan: np.ndarray, limits: np.ndarray, movers: np.ndarray,
+                  time_limit_s: float, config: OracleConfig, margin_m: float) -> np.ndarray:
+    """When to move along ``plan`` past the ``movers``: for every time step j and
+    arc-length cell c (``timing_step_s`` by ``timing_cell_m``) the move, in cells per step,
+    that reaches the target soonest from there (:data:`NO_PASSAGE` if it cannot be reached
+    within ``time_limit_s``), as int8 [T, S]. A backward dynamic programme over the
+    earliest arrival step (the move is given for closed states too): a state is open when
+    the hull on the plan there keeps
+    ``margin_m`` from every mover at that step and the steps either side; a move
+    goes from ``backing_cells`` back to the speed limit of the cell (``limits``, the plan's
+    points) forward; a linear mover that has stopped at R counts no more (the plan keeps
+    clear of R). Ties go to the larger move."""
+    cell, step = config.timing_cell_m, config.timing_step_s
+    spacing = max(float(np.linalg.norm(plan[1] - plan[0])), 1e-9)
+    length = spacing * (len(plan) - 1)
+    cells = int(length // cell) + 1
+    at = np.minimum(np.arange(cells) * cell, length)
+    grid = np.arange(len(plan)) * spacing
+    points = np.stack([np.interp(at, grid, plan[:, k]) for k in range(3)], axis=1)
+    steps = int(math.ceil(time_limit_s / step)) + 2
+    times = np.arange(steps) * step
+    centres = mover_centres(movers[None], times[None])[0]  # [T, M, 3]
+    stroke = np.linalg.norm(movers[:, O_R:O_R + 3] - movers[:, O_Q:O_Q + 3], axis=1)
+    arrival = np.where(movers[:, O_MOTION] == MOTION_LINEAR,
+                       stroke / np.maximum(movers[:, O_SPEED], 1e-12), np.inf)
+    open_ = np.ones((steps, cells), dtype=bool)
+    for m in range(len(movers)):
+        clear = surface_distances(points[None], centres[:, m, None], movers[m]) - HULL_RADIUS_M
+        open_ &= (clear >= margin_m) | (times >= arrival[m])[:, None]
+    open_[1:] &= open_[:-1].copy()  # and the step before: the schedule may run late ...
+    open_[:-1] &= open_[1:].copy()  # ... or early by one step
+    most = np.maximum(1, np.floor(np.interp(at, grid, limits) * step / cell + 1e-9)).astype(int)
+    moves = np.arange(int(most.max()), -config.backing_cells - 1, -1)
+    index = np.arange(cells)
+    unreachable = np.iinfo(np.int32).max
+    goal = index == cells - 1
+    arrive = np.where(goal, steps - 1, unreachable)
+    table = np.full((steps, cells), NO_PASSAGE, dtype=np.int8)
+    table[-1, goal] = 0
+    for j in range(steps - 2, -1, -1):
+        best = np.full(cells, unreachable)
+        choice = np.full(cells, NO_PASSAGE, dtype=np.int8)
+        for move in moves:  # largest first: a tie keeps the larger move
+            after = arrive[np.clip(index + move, 0, cells - 1)]
+            after = np.where(move <= most, after, unreachable)
+            better = after < best
+            best = np.where(better, after, best)
+            choice = np.where(better, move, choice)
+        reachable = best < unreachable
+        arrive = np.where(goal, j, np.where(open_[j] & reachable, best, unreachable))
+        # a closed state still gets its best move: a robot that strayed into one (late, or
+        # off the plan) is led out of it
+        table[j] = np.where(goal, 0, np.where(reachable, choice, NO_PASSAGE))
+    return table
+
+
+def arrival_step(table: np.ndarray | None) -> float:
+    """The step at which following ``table`` from the start reaches the target (0 without a
+    table, inf without a passage)."""
+    if table is None:
+        return 0.0
+    step, cell, last = 0, 0, table.shape[1] - 1
+    while cell < last:
+        if step >= table.shape[0] - 1 or table[step, cell] == NO_PASSAGE:
+            return math.inf
+        cell = max(0, cell + int(table[step, cell]))
+        step += 1
+    return float(step)
+
+
+_PLAN_CACHE_SIZE = 256
+_POOL_CELLS = 64 * 2**20  # int8 cells of passage tables kept for the robots at once
+
+
+@dataclasses.dataclass(frozen=True)
+class _RobotPlan:
+    plan: np.ndarray  # [P, 3] evenly resampled
+    limits: np.ndarray  # [P] speed limit at each point (m/s)
+    movers: np.ndarray  # [M, F] obstacle rows
+    table: np.ndarray | None  # passage table [T, S] (None without movers)
+
+
+class OraclePolicy(Policy):
+    """Plans around the known map, times its passage past the known movers, tracks it."""
+
+    name = "oracle"
+    version = "1"
+    needs_scenarios = True
+    #: knows every obstacle's state and motion: never ranked with sensor-only policies
+    privileged = True
+
+    def __init__(self, config: OracleConfig = OracleConfig(), sensor: SensorConfig | None = None,
+                 params: SURParams = DEFAULT_PARAMS, dt_s: float = 0.1):
+        super().__init__(len((sensor or SensorConfig()).unit_directions()))
+        self.cfg = config
+        self.plane = PlaneModel.from_params(params)
+        self.max_range_m = float((sensor or SensorConfig()).max_range_m)
+        self.dt = float(dt_s)
+        self.speeds = np.asarray(sorted(config.speeds_mps), dtype=float)
+        self.horizon = np.arange(1, int(round(config.horizon_s / config.horizon_step_s)) + 1
+                                 ) * config.horizon_step_s
+        self._plans: dict[tuple[str, int], _RobotPlan] = {}
+        self._pool = np.zeros(0, dtype=np.int8)  # passage tables of the robots, flat
+        self._pool_offsets: dict[tuple[str, int], int] = {}
+        self._resize(0)
+
+    # ----- per-robot state ---------------------------------------------------------------
+    def _resize(self, n: int) -> None:
+        self.n = n
+        self.plan = np.zeros((n, 2, 3))  # evenly resampled plan, padded with its end
+        self.spacing = np.ones(n)  # its spacing (m)
+        self.plan_length = np.zeros(n)
+        self.speed_limit = np.zeros((n, 2))  # per plan point (m/s)
+        self.movers = np.zeros((n, 0, OBSTACLE_FIELDS))
+        self.mover_mask = np.zeros((n, 0), dtype=bool)
+        self.arrival_s = np.zeros((n, 0))  # when a linear mover stops at R (inf: never)
+        self.target = np.zeros((n, 3))
+        self.current = np.zeros((n, 3))
+        self.s_along = np.zeros(n)
+        self.time_s = np.zeros(n)
+        self.velocity_integral = np.zeros((n, 3))
+        self.speed_pick = np.full(n, len(self.speeds) - 1)  # candidate chosen last step
+        self.reversed = np.zeros(n, dtype=bool)  # thrusting backwards (tail first)
+        self.table_keys: list[tuple[str, int] | None] = [None] * n
+        self.table_offset = np.full(n, -1)  # in the pool (-1: no movers, no table)
+        self.table_shape = np.ones((n, 2), dtype=int)  # steps, cells
+
+    def _robot_plan(self, scenario, robot: int) -> tuple[tuple[str, int], _RobotPlan]:
+        """The key and the plan of one robot, cached: a function of the scenario alone. The
+        plan around pillars, or if the movers leave it no passage (the map alone cannot
+        tell which side of a post a shuttle sweeps), the one around the true shapes."""
+        key = (scenario.model_dump_json(), robot)
+        if key not in self._plans:
+            movers = mover_rows(scenario)
+            candidates = []
+            for pillars_first in (True, False):
+                plan = resample(plan_path(scenario, robot, self.cfg, pillars_first),
+                                self.cfg.resample_m)
+                if any(np.array_equal(plan, c.plan) for c in candidates):
+                    continue
+                limits = self._corner_speeds(plan)
+                table = self._passage(plan, limits, movers, scenario.time_limit_s)
+                candidates.append(_RobotPlan(plan, limits, movers, table))
+                if arrival_step(table) < math.inf:  # the pillar plan if it has a passage
+                    break
+            if len(self._plans) >= _PLAN_CACHE_SIZE:
+                self._plans.pop(next(iter(self._plans)))
+            self._plans[key] = min(candidates, key=lambda c: arrival_step(c.table))
+        return key, self._plans[key]
+
+    def _passage(self, plan: np.ndarray, limits: np.ndarray, movers: np.ndarray,
+                 time_limit_s: float) -> np.ndarray | None:
+        """The passage table with the largest timing margin that has a passage from the
+        start (the smallest margin's if none has); None without movers."""
+        table = None
+        for margin in self.cfg.timing_margins_m if len(movers) else ():
+            table = passage_table(plan, limits, movers, time_limit_s, self.cfg, margin)
+            if table[0, 0] != NO_PASSAGE:
+                break
+        return table
+
+    def _table_offset(self, key: tuple[str, int], table: np.ndarray) -> int:
+        """Where ``table`` starts in the flat pool of passage tables that ``act`` indexes
+        for all robots at once; appended once, and the pool compacted to the tables in
+        use when it outgrows :data:`_POOL_CELLS`."""
+        if key not in self._pool_offsets:
+            if self._pool.size + table.size > _POOL_CELLS:
+                in_use = {k: self._plans[k].table for k in self.table_keys
+                          if k is not None and k in self._plans}
+                self._pool, self._pool_offsets = np.zeros(0, dtype=np.int8), {}
+                for k, t in in_use.items():
+                    self._pool_offsets[k] = self._pool.size
+                    self._pool = np.concatenate([self._pool, t.ravel()])
+                self.table_offset[:] = [self._pool_offsets.get(k, -1) if k else -1
+                                        for k in self.table_keys]
+            self._pool_offsets[key] = self._pool.size
+            self._pool = np.concatenate([self._pool, table.ravel()])
+        return self._pool_offsets[key]
+
+    def _corner_speeds(self, plan: np.ndarray) -> np.ndarray:
+        """Speed limit at every plan point: the speed at which the plan's curvature there
+        (its turn within ``curvature_window_m``, over that length) needs
+        ``lateral_accel_mps2``, between ``min_corner_speed_mps`` and the cruise speed."""
+        cfg = self.cfg
+        tangents = unit(np.diff(plan, axis=0))
+        tangents = np.vstack([tangents, tangents[-1:]])
+        spacing = max(float(np.linalg.norm(plan[1] - plan[0])), 1e-9)
+        half = max(1, int(round(0.5 * cfg.curvature_window_m / spacing)))
+        index = np.arange(len(plan))
+        before = tangents[np.maximum(index - half, 0)]
+        after = tangents[np.minimum(index + half, len(plan) - 1)]
+        turn = np.arccos(np.clip(np.einsum("ij,ij->i", before, after), -1.0, 1.0))
+        curvature = turn / (2 * half * spacing)
+        limit = np.sqrt(cfg.lateral_accel_mps2 / np.maximum(curvature, 1e-9))
+        return np.clip(limit, cfg.min_corner_speed_mps, cfg.cruise_speed_mps)
+
+    @staticmethod
+    def _robot_index(scenario, position_from_target: np.ndarray) -> int:
+        """Which of the scenario's robots this one is: the one whose start sits where the
+        observation puts the robot relative to its target."""
+        if scenario.n_robots == 1:
+            return 0
+        offsets = [np.asarray(scenario.robot_start(j)) - scenario.target(j)
+                   for j in range(scenario.n_robots)]
+        return int(np.argmin([np.linalg.norm(o - position_from_target) for o in offsets]))
+
+    def reset(self, obs: np.ndarray, infos: Sequence[dict[str, Any]] | None = None,
+              scenarios: Sequence[Any] | None = None, mask: np.ndarray | None = None) -> None:
+        arr = self.check_obs(obs)
+        n = arr.shape[0]
+        if scenarios is None or len(scenarios) != n:
+            raise ValueError(f"{self.name}: reset needs the scenario of each of the {n} robots "
+                             "(the oracle plans on the whole map)")
+        robots = reset_mask(mask, n) if n == self.n else np.ones(n, dtype=bool)
+        if n != self.n:
+            self._resize(n)
+        dec = decode(self, arr, self.max_range_m)
+        for i in np.flatnonzero(robots):
+            scen = scenarios[i]
+            robot = self._robot_index(scen, dec.pos[i])
+            key, robot_plan = self._robot_plan(scen, robot)
+            self._store(i, robot_plan.plan, robot_plan.limits, robot_plan.movers)
+            table = robot_plan.table
+            self.table_keys[i] = key if table is not None else None
+            self.table_offset[i] = -1 if table is None else self._table_offset(key, table)
+            self.table_shape[i] = (1, 1) if table is None else table.shape
+            self.target[i] = scen.target(robot)
+            current = scen.disturbance.current
+            self.current[i] = current.speed_mps * np.array(
+                [math.cos(current.direction_rad), math.sin(current.direction_rad), 0.0])
+        self.time_s[robots] = 0.0
+        self.s_along[robots] = 0.0
+        self.velocity_integral[robots] = 0.0
+        self.speed_pick[robots] = len(self.speeds) - 1
+        self.reversed[robots] = False
+
+    def _store(self, i: int, plan: np.ndarray, limits: np.ndarray, movers: np.ndarray) -> None:
+        """Put robot ``i``'s plan and movers into the padded batch arrays (grown as needed)."""
+        points, width = len(plan), self.plan.shape[1]
+        if points > width:
+            pad = points - width
+            self.plan = np.concatenate([self.plan, np.repeat(self.plan[:, -1:], pad, 1)], 1)
+            self.speed_limit = np.concatenate(
+                [self.speed_limit, np.repeat(self.speed_limit[:, -1:], pad, 1)], 1)
+        count, slots = len(movers), self.movers.shape[1]
+        if count > slots:
+            self.movers = np.concatenate(
+                [self.movers, np.zeros((self.n, count - slots, OBSTACLE_FIELDS))], 1)
+            self.mover_mask = np.concatenate(
+                [self.mover_mask, np.zeros((self.n, count - slots), dtype=bool)], 1)
+            self.arrival_s = np.concatenate(
+                [self.arrival_s, np.zeros((self.n, count - slots))], 1)
+        self.plan[i, :points] = plan
+        self.plan[i, points:] = plan[-1]
+        self.speed_limit[i, :points] = limits
+        self.speed_limit[i, points:] = limits[-1]
+        self.spacing[i] = max(float(np.linalg.norm(plan[1] - plan[0])), 1e-9)
+        self.plan_length[i] = self.spacing[i] * (points - 1)
+        self.movers[i] = 0.0
+        self.movers[i, :count] = movers
+        self.mover_mask[i] = False
+        self.mover_mask[i, :count] = True
+        stroke = np.linalg.norm(movers[:, O_R:O_R + 3] - movers[:, O_Q:O_Q + 3], axis=1)
+        self.arrival_s[i] = np.inf
+        self.arrival_s[i, :count] = np.where(movers[:, O_MOTION] == MOTION_LINEAR,
+                                             stroke / np.maximum(movers[:, O_SPEED], 1e-12),
+                                             np.inf)
+
+    # ----- acting ------------------------------------------------------------------------
+    def _point_at(self, s_m: np.ndarray, table: np.ndarray | None = None) -> np.ndarray:
+        """Plan points (or ``table`` values) at arc lengths ``s_m`` [n, ...] (clamped)."""
+        table = self.plan if table is None else table
+        width = table.shape[1]
+        shape = s_m.shape
+        k = np.clip(s_m.reshape(self.n, -1) / self.spacing[:, None], 0.0, width - 1.0)
+        k0 = np.minimum(np.floor(k).astype(int), width - 2)
+        frac = k - k0
+        rows = np.arange(self.n)[:, None]
+        a, b = table[rows, k0], table[rows, k0 + 1]
+        if table.ndim == 3:
+            frac = frac[..., None]
+        return (a + frac * (b - a)).reshape(*shape, *table.shape[2:])
+
+    def _tangent_at(self, s_m: np.ndarray) -> np.ndarray:
+        """Unit tangents [n, 3] of the plan at arc lengths ``s_m`` [n]."""
+        half = 0.5 * self.spacing
+        return unit(self._point_at(s_m + half) - self._point_at(np.maximum(s_m - half, 0.0)))
+
+    def _project(self, pos: np.ndarray) -> np.ndarray:
+        """Arc length of the nearest plan point within the window around the last one."""
+        cfg = self.cfg
+        width = self.plan.shape[1]
+        # plans are resampled at spacings between resample_m / 2 and resample_m: a width
+        # that does not depend on the batch keeps every robot's result its own
+        span = int(math.ceil((cfg.window_back_m + cfg.window_ahead_m) / (0.5 * cfg.resample_m))) + 2
+        first = np.floor((self.s_along - cfg.window_back_m) / self.spacing).astype(int)
+        k = np.clip(first[:, None] + np.arange(span), 0, width - 2)
+        rows = np.arange(self.n)[:, None]
+        a, b = self.plan[rows, k], self.plan[rows, k + 1]
+        ab = b - a
+        t = np.einsum("nwi,nwi->nw", pos[:, None] - a, ab) / np.maximum(
+            np.einsum("nwi,nwi->nw", ab, ab), 1e-12)
+        t = np.clip(t, 0.0, 1.0)
+        dist = np.linalg.norm(a + t[..., None] * ab - pos[:, None], axis=-1)
+        best = np.argmin(dist, axis=1)
+        pick = np.arange(self.n)
+        return np.minimum((k[pick, best] + t[pick, best]) * self.spacing, self.plan_length)
+
+    def _choose_speed(self, pos: np.ndarray, s_now: np.ndarray, along_speed: np.ndarray,
+                      alignment: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The fastest candidate speed that keeps the mover margin over the horizon, at
+        most the plan's limit there times ``alignment`` (of the hull with the plan), and
+        its index among the candidates (the caller keeps it for the hysteresis)."""
+        cfg = self.cfg
+        limit = self._point_at(s_now, self.speed_limit) * alignment
+        speeds = np.minimum(self.speeds[None], limit[:, None])  # [n, C]
+        if not self.mover_mask.any():
+            return speeds[:, -1], np.full(self.n, len(self.speeds) - 1)
+        tau = self.horizon[None, None]  # [1, 1, H]
+        lag = cfg.speed_time_constant_s * (1.0 - np.exp(-tau / cfg.speed_time_constant_s))
+        s_pred = s_now[:, None, None] + speeds[..., None] * tau \
+            + (along_speed[:, None, None] - speeds[..., None]) * lag  # [n, C, H]
+        s_pred = np.clip(s_pred, 0.0, self.plan_length[:, None, None])
+        offset = pos - self._point_at(s_now)
+        points = self._point_at(s_pred) + offset[:, None, None] * np.exp(-tau / 2.0)[..., None]
+        centres = mover_centres(self.movers, self.time_s[:, None] + self.horizon[None])
+        clear = surface_distances(points[:, :, :, None], centres[:, None],
+                                  self.movers[:, None, None]) - HULL_RADIUS_M  # [n, C, H, M]
+        # a linear mover that has stopped at R is in the plan already (a pillar)
+        times = self.time_s[:, None, None] + self.horizon[None, :, None]
+        watched = self.mover_mask[:, None] & (times < self.arrival_s[:, None])  # [n, H, M]
+        clear = np.where(watched[:, None], clear, np.inf).min(axis=(2, 3))
+        # hysteresis: a new choice needs the full margin, the last one only a little, so a
+        # passage ahead of a mover, once begun, is not given up halfway for a small error
+        last = np.arange(len(self.speeds))[None] == self.speed_pick[:, None]
+        safe = clear >= np.where(last, cfg.mover_keep_margin_m, cfg.mover_margin_m)
+        fastest_safe = speeds.shape[1] - 1 - np.argmax(safe[:, ::-1], axis=1)
+        pick = np.where(safe.any(axis=1), fastest_safe, np.argmax(clear, axis=1))
+        return speeds[np.arange(self.n), pick], pick
+
+    def _timed_speed(self, pos: np.ndarray, s_now: np.ndarray, along_speed: np.ndarray,
+                     alignment: np.ndarray) -> np.ndarray:
+        """Speed along the plan: the passage table's move where there are movers (capped by
+        the speed limit), else the limit; the reactive choice where the table has no
+        passage from the robot's state (it fell behind or strayed)."""
+        cfg = self.cfg
+        limit = self._point_at(s_now, self.speed_limit) * alignment
+        tabled = self.table_offset >= 0
+        if not tabled.any():
+            return limit
+        steps, cells = self.table_shape[:, 0], self.table_shape[:, 1]
+        j = np.minimum((self.time_s / cfg.timing_step_s).astype(int), steps - 1)
+        c = np.clip(np.rint(s_now / cfg.timing_cell_m).astype(int), 0, cells - 1)
+        move = self._pool[np.where(tabled, self.table_offset + j * cells + c, 0)]
+        stuck = tabled & (move == NO_PASSAGE)
+        timed = np.minimum(move * (cfg.timing_cell_m / cfg.timing_step_s), limit)
+        speed = np.where(tabled, timed, limit)
+        if stuck.any():
+            reactive, pick = self._choose_speed(pos, s_now, along_speed, alignment)
+            speed = np.where(stuck, reactive, speed)
+            self.speed_pick = np.where(stuck, pick, self.speed_pick)
+        return speed
+
+    def _heading(self, force: np.ndarray, psi: np.ndarray, tangent: np.ndarray) -> np.ndarray:
+        """Desired heading: along the needed horizontal force or against it (the hull
+        thrusts both ways), whichever faces nearer to both the present heading and the
+        plan, so that braking or backing up does not turn the robot round; with
+        hysteresis, so that a force across the hull does not flip it back and forth; the
+        plan's heading when hardly any force is needed."""
+        facing = np.stack([np.cos(psi), np.sin(psi)], axis=1) + tangent[:, :2]
+        lean = np.einsum("ni,ni->n", force[:, :2], unit(facing)) / np.maximum(
+            np.hypot(force[:, 0], force[:, 1]), 1e-9)
+        self.reversed = np.where(self.reversed, lean < self.cfg.reverse_hysteresis,
+                                 lean < -self.cfg.reverse_hysteresis)
+        psi_force = np.arctan2(force[:, 1], force[:, 0]) + np.where(self.reversed, np.pi, 0.0)
+        steer = np.hypot(force[:, 0], force[:, 1]) > self.cfg.heading_from_force_n
+        return np.where(steer, psi_force, np.arctan2(tangent[:, 1], tangent[:, 0]))
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        arr = self.check_obs(obs)
+        if arr.shape[0] != self.n:
+            raise ValueError(f"{self.name}: act on {arr.shape[0]} robots after a reset of "
+                             f"{self.n}; reset with their scenarios first")
+        cfg, pm = self.cfg, self.plane
+        dec = decode(self, arr, self.max_range_m)
+        pos = self.target + dec.pos
+        self.s_along = s_now = self._project(pos)
+        tangent = self._tangent_at(s_now)
+        along_speed = np.einsum("ni,ni->n", dec.vel_w, tangent)
+        psi_path = np.arctan2(tangent[:, 1], tangent[:, 0])
+        alignment = np.clip(np.abs(np.cos(dec.psi - psi_path)), cfg.min_alignment, 1.0)
+        speed = self._timed_speed(pos, s_now, along_speed, alignment)
+        # a vector field: along the plan a little ahead, plus a bounded pull onto it
+        to_plan = self._point_at(s_now) - pos
+        pull = np.minimum(cfg.cross_gain_per_s * np.linalg.norm(to_plan, axis=1),
+                          cfg.max_cross_speed_mps)
+        v_desired = speed[:, None] * self._tangent_at(s_now + cfg.lead_m) \
+            + pull[:, None] * unit(to_plan)
+        error = v_desired - dec.vel_w
+        limit = cfg.velocity_integral_limit_mps
+        self.velocity_integral = np.clip(self.velocity_integral + self.dt * error
+                                         * cfg.velocity_integral_per_s, -limit, limit)
+        v_water = v_desired - self.current
+        drag = (pm.x_u + pm.x_uu * np.linalg.norm(v_water, axis=1))[:, None] * v_water
+        force = pm.m11 * (error + self.velocity_integral) / cfg.velocity_time_constant_s + drag
+        psi_d = self._heading(force, dec.psi, tangent)
+        heading = np.stack([np.cos(dec.psi), np.sin(dec.psi)], axis=1)
+        thrust = np.einsum("ni,ni->n", force[:, :2], heading)  # along the hull, horizontal
+        # the thrust tilts with the nose: nose down dives going ahead, climbs backing up
+        ahead = np.clip(thrust / cfg.heading_from_force_n, -1.0, 1.0)
+        theta_d = np.clip(-ahead * np.arctan2(
+            force[:, 2], np.maximum(np.abs(thrust), cfg.heading_from_force_n)),
+            -cfg.max_pitch_rad, cfg.max_pitch_rad)
+        surge = np.einsum("ni,ni->n", force, dec.rot[:, :, 0]) / pm.max_surge_n
+        w_yaw, w_pitch = cfg.yaw_bandwidth_radps, cfg.pitch_bandwidth_radps
+        r, q = dec.omega_b[:, 2], dec.omega_b[:, 1]
+        yaw = pm.yaw_command(w_yaw**2 * wrap(psi_d - dec.psi) - 2.0 * w_yaw * r, r,
+                             dec.vel_b[:, 0], dec.vel_b[:, 1])
+        # the propellers share surge and yaw: a turn leaves some of them to brake with
+        yaw = np.clip(yaw, -cfg.max_yaw_command, cfg.max_yaw_command)
+        pitch = pm.pitch_command(w_pitch**2 * (theta_d - dec.theta) - 2.0 * w_pitch * q, q,
+                                 dec.theta)
+        self.time_s += self.dt
+        return mix_commands(surge, yaw, pitch)
+
+
+register_policy("oracle", OraclePolicy)
