@@ -126,12 +126,23 @@ class Trajectory:
 
     @classmethod
     def start(cls, scenario, info: dict[str, Any], robot: int = 0) -> Trajectory:
-        traj = cls(waypoints_m=np.asarray(scenario.robots[robot].path_m, dtype=float),
-                   target_m=np.asarray(scenario.robots[robot].path_m[-1], dtype=float),
-                   ideal=ideal_path(scenario, robot) if isinstance(scenario, Scenario)
-                   else None)
+        traj = cls(**cls._reference(scenario, robot))
         traj._add(info)
         return traj
+
+    @classmethod
+    def from_arrays(cls, scenario, robot: int = 0, **recorded: Any) -> Trajectory:
+        """A whole episode at once (a batched recorder's arrays): ``time_s``,
+        ``position_m``, ``command``, ``obstacle_active``, ``min_clearance_m`` (the fields'
+        lengths as :meth:`record` builds them), ``collision``, ``reached``."""
+        return cls(**cls._reference(scenario, robot), **recorded)
+
+    @staticmethod
+    def _reference(scenario, robot: int) -> dict[str, Any]:
+        return {"waypoints_m": np.asarray(scenario.robots[robot].path_m, dtype=float),
+                "target_m": np.asarray(scenario.robots[robot].path_m[-1], dtype=float),
+                "ideal": (ideal_path(scenario, robot) if isinstance(scenario, Scenario)
+                          else None)}
 
     def _add(self, info: dict[str, Any]) -> None:
         self.time_s.append(float(info["time_s"]))

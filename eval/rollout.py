@@ -79,6 +79,59 @@ def with_sources(episodes: Sequence[tuple[Any, int]]) -> list[tuple[Any, int]]:
     return out
 
 
+class _StepLog:
+    """The running episode of every slot as arrays [slots, steps, ...]: one write per
+    field and step for the whole batch, not a Python call per robot and step (which cost
+    a cheap policy more than the policy itself)."""
+
+    def __init__(self, n: int, capacity: int = 512):
+        self.steps = np.zeros(n, dtype=int)  # steps recorded per slot (states: steps + 1)
+        self.time_s = np.zeros((n, capacity))
+        self.position_m = np.zeros((n, capacity, 3))
+        self.obstacle_active = np.zeros((n, capacity), dtype=bool)
+        self.min_clearance_m = np.zeros((n, capacity))
+        self.command = np.zeros((n, capacity, 3))
+        self.collision = np.zeros(n, dtype=bool)
+        self.reached = np.zeros(n, dtype=bool)
+
+    def _grow(self) -> None:
+        for name in ("time_s", "position_m", "obstacle_active", "min_clearance_m", "command"):
+            old = getattr(self, name)
+            setattr(self, name, np.concatenate([old, np.zeros_like(old)], axis=1))
+
+    def _state(self, slots: np.ndarray, at: np.ndarray, infos: dict[str, Any]) -> None:
+        self.time_s[slots, at] = infos["time_s"][slots]
+        self.position_m[slots, at] = infos["position"][slots]
+        self.obstacle_active[slots, at] = infos["obstacle_active"][slots]
+        self.min_clearance_m[slots, at] = infos["min_clearance_m"][slots]
+
+    def start(self, slots: np.ndarray, infos: dict[str, Any]) -> None:
+        self.steps[slots] = 0
+        self.collision[slots] = self.reached[slots] = False
+        self._state(slots, np.zeros(len(slots), dtype=int), infos)
+
+    def record(self, slots: np.ndarray, actions: np.ndarray, infos: dict[str, Any]) -> None:
+        """One step of the robots in ``slots``: the command sent and the info returned."""
+        at = self.steps[slots]
+        while at.max(initial=0) + 1 >= self.time_s.shape[1]:
+            self._grow()
+        self.command[slots, at] = np.clip(actions[slots], -1.0, 1.0)
+        self._state(slots, at + 1, infos)
+        self.steps[slots] = at + 1
+        self.collision[slots] |= np.asarray(infos["collision"], dtype=bool)[slots]
+        self.reached[slots] |= np.asarray(infos["reached"], dtype=bool)[slots]
+
+    def trajectory(self, slot: int, scene: Any) -> Trajectory:
+        n = int(self.steps[slot]) + 1
+        return Trajectory.from_arrays(
+            scene, time_s=self.time_s[slot, :n].copy(),
+            position_m=self.position_m[slot, :n].copy(),
+            command=self.command[slot, :n - 1].copy(),
+            obstacle_active=self.obstacle_active[slot, :n].copy(),
+            min_clearance_m=self.min_clearance_m[slot, :n].copy(),
+            collision=bool(self.collision[slot]), reached=bool(self.reached[slot]))
+
+
 class _Queue:
     """Episodes ``pairs`` run through ``n`` slots of one vector env."""
 
@@ -91,7 +144,7 @@ class _Queue:
                                  scenario=pairs[0][0], **env_kwargs)
         self.pending = deque(range(len(pairs)))
         self.slot_episode = np.full(n, -1)  # episode index per slot, -1 when idle
-        self.trajs: list[Trajectory | None] = [None] * len(pairs)
+        self.log = _StepLog(n)
         self.scenes: list[Any] = [None] * len(pairs)
         self.results: list[dict[str, Any] | None] = [None] * len(pairs)
 
@@ -119,18 +172,17 @@ class _Queue:
                                          options={"scenario": scenario, "reset_mask": mask})
         scenes = list(self.venv.unwrapped.world.scenarios)
         for i in slots:
-            k = self.slot_episode[i]
-            self.scenes[k] = scenes[i]
-            self.trajs[k] = Trajectory.start(scenes[i], _row(infos, i))
+            self.scenes[self.slot_episode[i]] = scenes[i]
+        self.log.start(np.asarray(slots), infos)
         return obs, infos, scenes
 
     def _finish(self, i: int) -> None:
         k = int(self.slot_episode[i])
+        traj = self.log.trajectory(i, self.scenes[k])
         self.results[k] = {"scenario": self.scenes[k].name, "seed": self.pairs[k][1],
-                           "metrics": episode_metrics(self.trajs[k]),
-                           "trajectory": self.trajs[k] if self.keep(k) else None,
+                           "metrics": episode_metrics(traj),
+                           "trajectory": traj if self.keep(k) else None,
                            "scene": self.scenes[k]}
-        self.trajs[k] = None
         self.slot_episode[i] = -1
 
     def run(self) -> list[dict[str, Any]]:
@@ -142,8 +194,7 @@ class _Queue:
                 active = self.slot_episode >= 0
                 actions = np.asarray(self.policy.act(obs), dtype=np.float64)
                 obs, _, terminated, truncated, infos = self.venv.step(actions)
-                for i in np.flatnonzero(active):
-                    self.trajs[self.slot_episode[i]].record(actions[i], _row(infos, i))
+                self.log.record(np.flatnonzero(active), actions, infos)
                 ended = np.flatnonzero(active & (terminated | truncated))
                 for i in ended:
                     self._finish(int(i))

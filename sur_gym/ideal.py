@@ -539,16 +539,27 @@ def compute_ideal_path(scenario, robot: int = 0, clearance_m: float = IDEAL_CLEA
 
 
 _CACHE: dict[tuple[int, int], tuple[weakref.ref, IdealPath]] = {}
+#: by content too: a scenario loaded again (another evaluation job in the same worker
+#: process) finds its ideal path without the construction (about 0.15 s a layout)
+_BY_CONTENT: dict[tuple[str, int], IdealPath] = {}
+_BY_CONTENT_SIZE = 512
 
 
 def ideal_path(scenario, robot: int = 0) -> IdealPath:
     """:func:`compute_ideal_path` with the default clearance, computed once per scenario
-    object and robot (a weak reference: the entry goes with the scenario)."""
+    and robot: per object (a weak reference: the entry goes with the scenario), and per
+    content (the last :data:`_BY_CONTENT_SIZE` scenarios)."""
     key = (id(scenario), robot)
     hit = _CACHE.get(key)
     if hit is not None and hit[0]() is scenario:
         return hit[1]
-    value = compute_ideal_path(scenario, robot)
+    content = (scenario.model_dump_json(), robot)
+    value = _BY_CONTENT.get(content)
+    if value is None:
+        value = compute_ideal_path(scenario, robot)
+        if len(_BY_CONTENT) >= _BY_CONTENT_SIZE:
+            _BY_CONTENT.pop(next(iter(_BY_CONTENT)))
+        _BY_CONTENT[content] = value
     _CACHE[key] = (weakref.ref(scenario, lambda _, key=key: _CACHE.pop(key, None)), value)
     return value
 
