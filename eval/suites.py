@@ -4,10 +4,12 @@ A suite file (``schema: sur-suite/1``)::
 
     schema: sur-suite/1
     name: procedural-easy
-    description: Ten frozen layouts of the easy generator.
+    description: Fifty frozen layouts of the easy generator.
     scenarios:                       # shipped names, procedural-<level>@<seed>, or files
-      - procedural-easy@7005
+      - procedural-easy@123456
       - my_layouts/tank.yaml         # relative to the suite file
+    episode_seed: 90000              # optional: the first episode seed unless told
+    rejected: [procedural-easy@4242] # optional: drawn, left out (eval/freeze.py), not loaded
 
 Loading validates the file (unknown keys, types, an empty or duplicated list) and then
 every scenario in it (:func:`sur_gym.scenarios.load_scenario`): all problems are reported
@@ -32,7 +34,10 @@ from sur_gym.scenarios import ScenarioError, load_scenario
 
 SUITE_SCHEMA = "sur-suite/1"
 SUITES_DIR = Path(__file__).with_name("suites")
-STANDARD_SUITES = ("paper", "procedural-easy", "procedural-medium", "procedural-hard")
+#: the leaderboard's suites; the dev set (``dev``) is for tuning and model selection only
+STANDARD_SUITES = ("paper", "table3-variants", "procedural-easy", "procedural-medium",
+                   "procedural-hard")
+DEV_SUITE = "dev"
 _FILE_SUFFIXES = (".yaml", ".yml", ".json")
 
 
@@ -50,6 +55,11 @@ class SuiteFile(BaseModel):
     name: str = Field(min_length=1)
     description: str = ""
     scenarios: list[str] = Field(min_length=1)
+    #: the first episode seed runs on this suite use unless told (the dev set: 90000)
+    episode_seed: int | None = Field(default=None, ge=0)
+    #: layouts drawn for the suite but left out because the oracle did not solve them
+    #: (eval/freeze.py); recorded, never loaded
+    rejected: list[str] = Field(default_factory=list)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,6 +73,8 @@ class Suite:
     description: str = ""
     source: str = ""
     is_suite: bool = True
+    episode_seed: int | None = None  # the suite's own first episode seed, if it has one
+    rejected: tuple[str, ...] = ()
 
 
 def available_suites() -> list[str]:
@@ -120,7 +132,8 @@ def suite_from_data(data: object, source: str, base: Path) -> Suite:
     if problems:
         raise SuiteError(f"suite {sf.name!r} ({source}): invalid scenarios:\n" +
                          "\n".join(f"  - {x}" for x in problems), problems)
-    return Suite(sf.name, tuple(specs), tuple(names), sf.description, source)
+    return Suite(sf.name, tuple(specs), tuple(names), sf.description, source,
+                 episode_seed=sf.episode_seed, rejected=tuple(sf.rejected))
 
 
 def load_suite(name_or_path: str | os.PathLike) -> Suite:

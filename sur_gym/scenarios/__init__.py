@@ -73,6 +73,7 @@ __all__ = [
     "SCHEMA_ID",
     "SHIPPED_MULTI_SCENARIOS",
     "SHIPPED_SCENARIOS",
+    "TABLE3_VARIANTS",
     "Bounds",
     "CircleMotion",
     "CurrentSpec",
@@ -113,6 +114,22 @@ SHIPPED_SCENARIOS: tuple[str, ...] = (
     "pool_obstacles",
 )
 
+#: Variants of the Table 3 set-up (post offset and size, pool width, start heading, a
+#: mirrored layout; weak noise so that seeds differ), shipped in ``data/variants/``: the
+#: ``table3-variants`` suite (docs/scenarios.md). Loaded by name like the shipped ones.
+TABLE3_VARIANTS: tuple[str, ...] = (
+    "table3_post_left_0p15",
+    "table3_post_left_0p30",
+    "table3_post_right_0p10",
+    "table3_post_r0p10",
+    "table3_post_r0p20",
+    "table3_pool_1p4",
+    "table3_pool_3p0",
+    "table3_heading_left_45",
+    "table3_heading_right_45",
+    "table3_mirrored",
+)
+
 #: Multi-robot scenarios (several SURs, each a moving obstacle to the others), shipped in
 #: ``data/multi/``; see docs/multi.md. Kept apart from SHIPPED_SCENARIOS, which the
 #: single-robot env and its suites cover.
@@ -135,7 +152,8 @@ _UNION_TAGS = frozenset(
 
 def _syntax_help() -> str:
     return (
-        f"shipped scenarios: {', '.join(SHIPPED_SCENARIOS)}; multi-robot: "
+        f"shipped scenarios: {', '.join(SHIPPED_SCENARIOS)}; Table 3 variants: "
+        f"{', '.join(TABLE3_VARIANTS)}; multi-robot: "
         f"{', '.join(SHIPPED_MULTI_SCENARIOS)}; procedural: "
         f"'procedural-<level>' or 'procedural-<level>@<seed>' with level in "
         f"{', '.join(PROCEDURAL_LEVELS)}; multi-robot procedural: "
@@ -168,6 +186,9 @@ def shipped_scenario_path(name: str) -> Path:
     """Path of the YAML file of a shipped (single- or multi-robot) scenario."""
     if name in SHIPPED_MULTI_SCENARIOS:
         return Path(str(resources.files("sur_gym.scenarios") / "data" / "multi"
+                        / f"{name}.yaml"))
+    if name in TABLE3_VARIANTS:
+        return Path(str(resources.files("sur_gym.scenarios") / "data" / "variants"
                         / f"{name}.yaml"))
     if name not in SHIPPED_SCENARIOS:
         raise ScenarioError(f"unknown shipped scenario '{name}'; {_syntax_help()}")
@@ -257,7 +278,7 @@ def load_scenario(spec: Scenario | Mapping[str, Any] | str | PathLike[str]) -> S
         raise ScenarioError(
             f"cannot load a scenario from a {type(spec).__name__}; {_syntax_help()}"
         )
-    if spec in SHIPPED_SCENARIOS or spec in SHIPPED_MULTI_SCENARIOS:
+    if spec in SHIPPED_SCENARIOS or spec in SHIPPED_MULTI_SCENARIOS or spec in TABLE3_VARIANTS:
         return _load_file(shipped_scenario_path(spec))
     multi = _parse_procedural_multi(spec)
     if multi is not None:
