@@ -91,7 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "name or scenario file")
     run.add_argument("--episodes", type=_positive, default=10,
                      help="episodes per scenario and seed group (default 10)")
-    run.add_argument("--seed", type=int, default=0, help="first episode seed (default 0)")
+    run.add_argument("--seed", type=int, default=None,
+                     help="first episode seed (default: the suite's own, 90000 for the dev "
+                          "set, else 0)")
     run.add_argument("--seeds", type=_positive, default=1,
                      help="seed groups K: group g uses seeds SEED + 1000 g + 0..N-1 "
                           "(default 1)")
@@ -112,15 +114,16 @@ def build_parser() -> argparse.ArgumentParser:
     lb = sub.add_parser("leaderboard", help="every baseline and shipped agent on the "
                                             "standard suites")
     lb.add_argument("--full", action="store_true",
-                    help="full protocol: 5 seed groups x 10 episodes (default: reduced, "
-                         "2 x 5)")
+                    help="full protocol: 5 seed groups x 10 episodes, 2 per layout on the "
+                         "procedural suites (default: reduced, 2 x 5, 1 per layout)")
     lb.add_argument("--seeds", type=_positive, default=None, help="override the seed groups")
     lb.add_argument("--episodes", type=_positive, default=None,
-                    help="override the episodes per seed group")
+                    help="override the episodes per seed group (on every suite)")
     lb.add_argument("--policies", type=_csv, default=None,
                     help="comma-separated subset (default: all baselines and agents)")
     lb.add_argument("--suites", type=_csv, default=None,
-                    help="comma-separated suites (default: paper and procedural-*)")
+                    help="comma-separated suites (default: paper, table3-variants and "
+                         "procedural-*)")
     lb.add_argument("--out-dir", type=Path, default=Path("reports"),
                     help="where leaderboard.{md,json,html} go (default reports/)")
     lb.add_argument("--from", dest="from_file", type=Path, default=None,
@@ -150,12 +153,14 @@ def print_results_table(console: Console, results) -> None:
         t.add_column(tables.header(c), justify="right")
     rows = list(results.per_scenario.items())
     if len(rows) > 1:
-        rows.append(("all (stratified)", results.aggregate))
+        rows.append(("all scenarios", results.aggregate))
     for name, agg in rows:
         t.add_row(name, str(agg.episodes), *[tables.cell(agg, c) for c in tables.COLUMNS])
     console.print(t)
-    console.print("cells: IQM [95 % CI] (collisions: mean); success: % [95 % Wilson CI]; "
-                  "length, time and max error over successful episodes", style="dim")
+    console.print("cells: IQM [95 % bootstrap CI] (collisions: mean); success: % [95 % CI]; "
+                  "a scenario's intervals resample its episodes (success: Wilson), 'all "
+                  "scenarios' resamples scenarios, then episodes; length, time and max error "
+                  "over successful episodes", style="dim")
 
 
 # ----- commands --------------------------------------------------------------------------
@@ -169,6 +174,8 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     _check_backend(args)
     try:
         suite = resolve(args.scenario)
+        if args.seed is None:
+            args.seed = suite.episode_seed or 0
         load_policy(args.policy, trust=args.trust_model)  # fail fast on a bad name or file
         jobs = plan(args.policy, suite, args.episodes, args.seed, args.seeds,
                     args.trust_model, args.trajectories, min_jobs=args.workers,
@@ -232,9 +239,12 @@ def cmd_leaderboard(args: argparse.Namespace, console: Console) -> int:
     else:
         protocol = PROTOCOLS["full" if args.full else "reduced"]
         if args.seeds or args.episodes:
-            protocol = dataclasses.replace(protocol, name=f"{protocol.name} (modified)",
-                                           seed_groups=args.seeds or protocol.seed_groups,
-                                           episodes=args.episodes or protocol.episodes)
+            # --episodes sets every suite's count, the many-layout suites' too
+            protocol = dataclasses.replace(
+                protocol, name=f"{protocol.name} (modified)",
+                seed_groups=args.seeds or protocol.seed_groups,
+                episodes=args.episodes or protocol.episodes,
+                layout_episodes=None if args.episodes else protocol.layout_episodes)
         try:
             lb = run_leaderboard(protocol, args.policies, args.suites or STANDARD_SUITES,
                                  args.workers, args.backend, args.address,

@@ -59,6 +59,8 @@ class Job:
     max_points: int = MAX_TRAJECTORY_POINTS
     cost: float = 1.0  # relative expected run time (used to start long jobs first)
     env_id: str = ENV_ID
+    # the scenario specs whose trajectories are kept (None: every scenario's)
+    trajectory_specs: frozenset[str] | None = None
 
     @property
     def scenarios(self) -> list[str]:
@@ -88,9 +90,11 @@ def episode_seeds(seed: int, episodes: int, seed_groups: int) -> list[tuple[int,
 
 def plan(policy: str, suite: Suite, episodes: int, seed: int = 0, seed_groups: int = 1,
          trust: bool = False, trajectories: str = "first", min_jobs: int = 1,
-         env_id: str = ENV_ID) -> list[Job]:
+         env_id: str = ENV_ID, trajectory_scenarios: Sequence[str] | None = None
+         ) -> list[Job]:
     """The jobs of one policy on one suite (see the module docstring): ``min_jobs`` jobs
-    (fewer if there are fewer episodes), episodes dealt round-robin, longest first."""
+    (fewer if there are fewer episodes), episodes dealt round-robin, longest first;
+    ``trajectory_scenarios`` (scenario names) narrows the kept trajectories to those."""
     if trajectories not in TRAJECTORY_MODES:
         raise ValueError(f"trajectories must be one of {TRAJECTORY_MODES}, got "
                          f"{trajectories!r}")
@@ -99,13 +103,17 @@ def plan(policy: str, suite: Suite, episodes: int, seed: int = 0, seed_groups: i
     limits = {spec: load_scenario(spec).time_limit_s for spec in suite.specs}
     items = [(spec, s, g) for spec in sorted(suite.specs, key=lambda sp: -limits[sp])
              for g, seeds in enumerate(groups) for s in seeds]
+    keep = None
+    if trajectory_scenarios is not None:
+        wanted = set(trajectory_scenarios)
+        keep = frozenset(spec for spec, name in zip(suite.specs, suite.names) if name in wanted)
     chunks = min(len(items), max(1, min_jobs))
     jobs = []
     for c in range(chunks):
         part = tuple(items[c::chunks])
         cost = sum(limits[spec] for spec, _, _ in part)
         jobs.append(Job(policy, part, suite.name, trust, trajectories, seed, cost=cost,
-                        env_id=env_id))
+                        env_id=env_id, trajectory_specs=keep))
     return jobs
 
 
@@ -145,8 +153,11 @@ def run_job(job: Job, worker: bool = False) -> JobResult:
     if worker:
         limit_threads()  # again: loading an agent may have imported torch
     def keep(k: int) -> bool:
+        spec, episode_seed, _ = job.episodes[k]
+        if job.trajectory_specs is not None and spec not in job.trajectory_specs:
+            return False
         return job.trajectories == "all" or (job.trajectories == "first"
-                                             and job.episodes[k][1] == job.first_seed)
+                                             and episode_seed == job.first_seed)
 
     rows = run_mixed(policy, [(spec, s) for spec, s, _ in job.episodes], max_batch=MAX_BATCH,
                      keep_trajectory=keep, env_id=job.env_id)

@@ -97,6 +97,8 @@ class MultiSection(StrictModel):
     robots: dict[str, int]  # scenario -> robot count
     policies: list[str]
     agents: list[str]  # the learned ones among them
+    # the ones that know more than their sensors (never the best baseline in findings)
+    privileged: list[str] = Field(default_factory=list)
     left_out: dict[str, str] = Field(default_factory=dict)  # policy -> why not evaluated
     rows: list[MultiRow]
     wall_time_s: dict[str, float]  # per policy (summed over its tasks) and "total"
@@ -122,17 +124,24 @@ def default_multi_policies() -> tuple[list[str], list[str]]:
     return [*discover_baselines(), *agents], agents
 
 
+# Left out of the section unless named (--policies): the oracle knows every obstacle's
+# motion, not where the other robots will go, so it is no oracle among robots
+LEFT_OUT = {
+    "oracle": "left out: it knows every obstacle's motion but not where the other robots "
+              "go, so among robots it is no oracle; name it with --policies",
+}
+
+
 def multi_policies(protocol, policies: Sequence[str] | None = None
                    ) -> tuple[list[str], dict[str, str]]:
     """(the policies the section evaluates, the defaults left out -> why): ``policies``
-    if given, else :func:`default_multi_policies`, without :data:`REDUCED_LEFT_OUT` in
-    the reduced protocol."""
+    if given, else :func:`default_multi_policies`, without :data:`LEFT_OUT` and, in the
+    reduced protocol, :data:`REDUCED_LEFT_OUT`."""
     if policies:
         return list(policies), {}
     names = default_multi_policies()[0]
-    if protocol.name != "reduced":
-        return names, {}
-    left_out = {p: why for p, why in REDUCED_LEFT_OUT.items() if p in names}
+    skipped = {**LEFT_OUT, **(REDUCED_LEFT_OUT if protocol.name == "reduced" else {})}
+    left_out = {p: why for p, why in skipped.items() if p in names}
     return [p for p in names if p not in left_out], left_out
 
 
@@ -217,12 +226,14 @@ def _row(policy: str, suite: str, scenario: str | None, summary: dict[str, Any],
 def run_multi(protocol, policies: Sequence[str] | None = None,
               suites: Sequence[str] = tuple(MULTI_SUITES), workers: int = 2,
               progress: bool = True, n_resamples: int = stats.N_RESAMPLES,
-              backend: str = "process", address: str | None = None) -> MultiSection:
+              backend: str = "process", address: str | None = None,
+              privileged: Sequence[str] = ()) -> MultiSection:
     """Evaluate ``policies`` (default: :func:`multi_policies`) on the multi-robot
     ``suites`` with the seeds of ``protocol`` (an :class:`eval.leaderboard.Protocol`), on
     the backend of the single-robot jobs (:func:`eval.backends.run_tasks`: this process
     with ``workers=1``, else spawned local workers or Ray, one thread each; policies must
-    be loadable by name there)."""
+    be loadable by name there). ``privileged`` names the policies that know more than
+    their sensors."""
 
     start = time.perf_counter()
     unknown = [s for s in suites if s not in MULTI_SUITES]
@@ -267,7 +278,7 @@ def run_multi(protocol, policies: Sequence[str] | None = None,
         protocol={**dataclasses.asdict(protocol), "group_seeds": group_seeds,
                   "n_resamples": n_resamples, "workers": workers, "backend": backend},
         suites=names, robots=robots, policies=chosen, agents=learned(chosen),
-        left_out=left_out, rows=rows,
+        privileged=[p for p in chosen if p in privileged], left_out=left_out, rows=rows,
         wall_time_s={k: round(v, 1) for k, v in walls.items()},
         cpu_time_s={k: round(v, 1) for k, v in cpus.items()})
 
@@ -390,6 +401,11 @@ def wall_text(section: MultiSection) -> str:
     return text
 
 
+def label(section: MultiSection, policy: str) -> str:
+    """A row's policy name, marked when it knows more than its sensors."""
+    return f"{policy} (privileged)" if policy in section.privileged else policy
+
+
 def findings(section: MultiSection) -> list[str]:
     """Per suite: the best per-agent success, and each learned agent against the best
     baseline (Wilson intervals apart or overlapping), as for the single-robot suites."""
@@ -401,9 +417,10 @@ def findings(section: MultiSection) -> list[str]:
         if not rows:
             continue
         best = max(rows, key=lambda r: r.aggregate.success_rate)
-        out.append(f"multi-robot {suite}: highest success per agent {best.policy} "
+        out.append(f"multi-robot {suite}: highest success per agent {label(section, best.policy)} "
                    f"({cell(best, 'success')} %).")
-        baselines = [r for r in rows if r.policy not in agents]
+        baselines = [r for r in rows if r.policy not in agents
+                     and r.policy not in section.privileged]
         if not baselines:
             continue
         top = max(baselines, key=lambda r: r.aggregate.success_rate)

@@ -4,17 +4,24 @@ Both are rendered from a :class:`eval.results.Leaderboard` (so ``sur-eval leader
 --from reports/leaderboard.json`` rebuilds them without re-running anything):
 
 - per suite, a summary table (one row per policy, the columns of :mod:`eval.tables`:
-  IQM [95 % CI]; the best value of each column in bold) and one table per scenario;
-- for ``table3``, the paper's Table 3 beside ours (Length, Time, Maximum error);
+  IQM [95 % CI], intervals that resample scenarios, then episodes; the best value of each
+  column in bold) and one table per scenario (intervals over its episodes); policies that
+  know more than their sensors (``protocol["privileged"]``: the oracle, ACO) get tables of
+  their own, the privileged track, and are never ranked with the sensor-only ones;
+- for ``table3``, the paper's Table 3 beside ours (Length, Time, Maximum error), with the
+  geometric minimum of the maximum error (:func:`sur_gym.ideal.min_max_error_m`) and our
+  maximum error against the ideal avoidance trajectory; and the same for the
+  ``table3-variants`` suite;
 - figures (HTML only): every policy's first trajectory of a scenario on one figure (3-D,
   top and side views, like the paper's Fig. 18) and the path error over time (Fig. 16),
-  for every scenario of ``paper`` and the first :data:`PLOTS_PER_SUITE` of other suites;
-- findings: the best policy per suite, and how each learned agent compares with the best
-  baseline (stated whichever way it goes);
+  for every scenario of ``paper`` and the first :data:`PLOTS_PER_SUITE` of other suites
+  (:func:`plotted_names`: the leaderboard keeps only their trajectories);
+- findings: the best sensor-only policy per suite, how each learned agent compares with
+  the best sensor-only baseline (stated whichever way it goes), and the privileged track;
 - the multi-robot section (:mod:`eval.multi_board`, if the leaderboard has one): per
   multi-robot suite a summary table and one table per scenario, rows sorted by success
   per agent;
-- provenance: protocol, commit, versions, hardware, wall time.
+- provenance: protocol, commit, versions, hardware, wall time (and where it went).
 
 The HTML page needs nothing from outside: inline CSS, PNGs as base64 data URIs, and a
 Content-Security-Policy that forbids loading anything else; a small inline script reports
@@ -25,6 +32,7 @@ from __future__ import annotations
 
 import base64
 import html
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -38,14 +46,24 @@ from eval.paper import (
     TABLE3_SCENARIO,
 )
 from eval.results import Leaderboard, ResultsFile, TrajectoryRecord, write_results
+from sur_gym.ideal import min_max_error_m
 from sur_gym.scenarios import ScenarioError, load_scenario
 
 PLOTS_PER_SUITE = 3  # figures for the first scenarios of a suite; all of "paper"
 FULLY_PLOTTED_SUITES = ("paper",)
 REPORT_FILES = ("leaderboard.json", "leaderboard.md", "leaderboard.html")
+VARIANTS_SUITE = "table3-variants"
+PRIVILEGED_TITLE = ("Privileged track (these policies know more than their sensors tell "
+                    "them: not ranked with the sensor-only policies above)")
 
 
 # ----- data selection ------------------------------------------------------------------
+def plotted_names(suite: str, names: Sequence[str]) -> list[str]:
+    """The scenarios of ``suite`` the report draws: all of ``paper``, the first
+    :data:`PLOTS_PER_SUITE` of any other."""
+    return list(names) if suite in FULLY_PLOTTED_SUITES else list(names[:PLOTS_PER_SUITE])
+
+
 def suite_results(lb: Leaderboard, suite: str) -> list[ResultsFile]:
     """The results of ``suite``, in the leaderboard's policy order."""
     return [r for p in lb.policies if (r := lb.result(p, suite)) is not None]
@@ -56,12 +74,25 @@ def first_trajectory(result: ResultsFile, scenario: str) -> TrajectoryRecord | N
 
 
 def plotted_scenarios(lb: Leaderboard, suite: str) -> list[str]:
-    names = lb.suites.get(suite, [])
-    return list(names) if suite in FULLY_PLOTTED_SUITES else list(names[:PLOTS_PER_SUITE])
+    return plotted_names(suite, lb.suites.get(suite, []))
 
 
 def is_agent(lb: Leaderboard, policy: str) -> bool:
     return policy in lb.protocol.get("agents", [])
+
+
+def is_privileged(lb: Leaderboard, policy: str) -> bool:
+    return policy in lb.protocol.get("privileged", [])
+
+
+def tracks(lb: Leaderboard, results: Sequence[ResultsFile]
+           ) -> list[tuple[str | None, list[ResultsFile]]]:
+    """``results`` split into the sensor-only track (title None) and the privileged one
+    (empty tracks left out)."""
+    sensor = [r for r in results if not is_privileged(lb, r.policy)]
+    privileged = [r for r in results if is_privileged(lb, r.policy)]
+    return [(title, rs) for title, rs in ((None, sensor), (PRIVILEGED_TITLE, privileged))
+            if rs]
 
 
 def _pct(agg) -> str:
@@ -70,28 +101,30 @@ def _pct(agg) -> str:
 
 
 def findings(lb: Leaderboard) -> list[str]:
-    """Plain sentences: best success rate per suite; each agent against the best baseline."""
+    """Plain sentences: the best sensor-only success rate per suite; each agent against
+    the best sensor-only baseline; the privileged track's success rates."""
     out = []
     for suite in lb.suites:
-        results = suite_results(lb, suite)
-        if not results:
-            continue
-        rated = [r for r in results if r.aggregate.success_rate is not None]
-        if not rated:
-            continue
-        best = max(rated, key=lambda r: r.aggregate.success_rate)
-        out.append(f"{suite}: highest success rate {best.policy} "
-                   f"({_pct(best.aggregate)}).")
-        baselines = [r for r in rated if not is_agent(lb, r.policy)]
-        if not baselines:
-            continue
-        top = max(baselines, key=lambda r: r.aggregate.success_rate)
-        for r in rated:
-            if not is_agent(lb, r.policy):
-                continue
-            verdict = tables.beat_verdict(r.aggregate, top.aggregate)
-            out.append(f"{suite}: agent {r.policy} {verdict} the best baseline {top.policy}: "
-                       f"success {_pct(r.aggregate)} vs {_pct(top.aggregate)}.")
+        rated = [r for r in suite_results(lb, suite) if r.aggregate.success_rate is not None]
+        sensor = [r for r in rated if not is_privileged(lb, r.policy)]
+        if sensor:
+            best = max(sensor, key=lambda r: r.aggregate.success_rate)
+            out.append(f"{suite}: highest success rate (sensor-only) {best.policy} "
+                       f"({_pct(best.aggregate)}).")
+        baselines = [r for r in sensor if not is_agent(lb, r.policy)]
+        if baselines:
+            top = max(baselines, key=lambda r: r.aggregate.success_rate)
+            for r in sensor:
+                if not is_agent(lb, r.policy):
+                    continue
+                verdict = tables.beat_verdict(r.aggregate, top.aggregate)
+                out.append(f"{suite}: agent {r.policy} {verdict} the best baseline "
+                           f"{top.policy}: success {_pct(r.aggregate)} vs "
+                           f"{_pct(top.aggregate)}.")
+        privileged = [r for r in rated if is_privileged(lb, r.policy)]
+        if privileged:
+            rates = ", ".join(f"{r.policy} {_pct(r.aggregate)}" for r in privileged)
+            out.append(f"{suite}: privileged track (not ranked with the above): {rates}.")
     section = multi_board.section_of(lb)
     if section is not None:
         out += multi_board.findings(section)
@@ -100,12 +133,27 @@ def findings(lb: Leaderboard) -> list[str]:
 
 def protocol_text(lb: Leaderboard) -> str:
     p = lb.protocol
-    return (f"{tables.protocol_summary(p)}; "
-            f"statistics: IQM with 95 % stratified percentile-bootstrap intervals "
-            f"({p.get('n_resamples', '?')} resamples), success rate with a 95 % Wilson "
-            f"interval; length, time and maximum error over successful episodes only "
-            f"(not ranked in a suite's summary, where policies succeed on different "
-            f"scenarios).")
+    return (f"{tables.protocol_summary(p)}; statistics ({p.get('n_resamples', '?')} "
+            f"resamples): IQM with 95 % percentile-bootstrap intervals, over a suite "
+            f"two-stage (scenarios, then episodes within each), within one scenario over "
+            f"its episodes; success rate with a 95 % Wilson interval within a scenario, "
+            f"over a suite the two-stage bootstrap widened to contain the pooled Wilson "
+            f"interval; length, time and maximum error over successful episodes only (not "
+            f"ranked in a suite's summary, where policies succeed on different "
+            f"scenarios). Privileged policies "
+            f"({', '.join(p.get('privileged', [])) or 'none'}) are reported on their own "
+            f"track.")
+
+
+def timing_text(lb: Leaderboard) -> str:
+    """Where the wall time went (from ``meta.settings["timing_s"]``), or "–"."""
+    t = lb.meta.settings.get("timing_s")
+    if not t:
+        return "–"
+    jobs = ", ".join(f"{k} {v:.0f} s" for k, v in t.get("jobs_per_policy", {}).items())
+    return (f"single-robot suites {t.get('single_robot', 0):.0f} s, multi-robot section "
+            f"{t.get('multi_robot', 0):.0f} s, statistics {t.get('statistics', 0):.0f} s; "
+            f"job time per policy (summed over its jobs, one core each): {jobs}")
 
 
 def provenance_rows(lb: Leaderboard) -> list[tuple[str, str]]:
@@ -119,6 +167,7 @@ def provenance_rows(lb: Leaderboard) -> list[tuple[str, str]]:
         ("commit", sha + dirty),
         ("wall time", f"{wall} ({m.settings.get('workers', '?')} workers, backend "
                       f"{m.settings.get('backend', '?')})"),
+        ("where the time went", timing_text(lb)),
         ("hardware", f"{hw.get('cpu_model')}, {hw.get('usable_cpus')} of "
                      f"{hw.get('cpu_count')} CPUs usable, {hw.get('memory_gib')} GiB, "
                      f"{hw.get('platform')}"),
@@ -127,8 +176,43 @@ def provenance_rows(lb: Leaderboard) -> list[tuple[str, str]]:
     ]
 
 
+TABLE3_OURS = (*TABLE3_METRICS, "max_ideal_error_m", "success")
+PAPER_NOTE = ("Paper: a real pool, one run per method, under its own conditions (hull, "
+              "water, tuning), its maximum error measured against its ideal trajectory "
+              "(Fig. 18b), not against the straight reference. Ours: simulation, IQM "
+              "[95 % CI] over the successful episodes.")
+
+
+def _scene(lb: Leaderboard, scenario: str):
+    """The scenario of ``scenario`` as stored in the leaderboard's results (or None)."""
+    for r in lb.results:
+        if scenario in r.scenes:
+            try:
+                return load_scenario(r.scenes[scenario])
+            except ScenarioError:
+                return None
+    return None
+
+
+def geometric_minimum_cm(lb: Leaderboard, scenario: str) -> float | None:
+    """:func:`sur_gym.ideal.min_max_error_m` of a scenario of the leaderboard, in cm: no
+    collision-free run's maximum error from the reference can be smaller."""
+    scene = _scene(lb, scenario)
+    if scene is None:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return 100.0 * min_max_error_m(scene)
+
+
+def _label(lb: Leaderboard, policy: str) -> str:
+    label = PAPER_LABELS.get(policy, policy)
+    return f"{label} (privileged)" if is_privileged(lb, policy) else label
+
+
 def table3_data(lb: Leaderboard) -> list[tuple[str, str, dict[str, str], dict[str, str]]]:
-    """Rows (policy, label, ours: metric -> cell, paper: metric -> value) for table3."""
+    """Rows (policy, label, ours: metric -> cell, paper: metric -> value) for table3:
+    ours for :data:`TABLE3_OURS`, the paper's for its three metrics."""
     rows = []
     order = [*[p for p in PAPER_LABELS if p in lb.policies],
              *[p for p in lb.policies if p not in PAPER_LABELS]]
@@ -140,11 +224,47 @@ def table3_data(lb: Leaderboard) -> list[tuple[str, str, dict[str, str], dict[st
                 break
         if agg is None:
             continue
-        ours = {m: tables.cell(agg, m) for m in (*TABLE3_METRICS, "success")}
+        ours = {m: tables.cell(agg, m) for m in TABLE3_OURS}
         paper = {m: f"{tables.scaled(m, PAPER_TABLE3[policy][m]):.{PAPER_DIGITS[m]}f}"
                  for m in TABLE3_METRICS} if policy in PAPER_TABLE3 else {}
-        rows.append((policy, PAPER_LABELS.get(policy, policy), ours, paper))
+        rows.append((policy, _label(lb, policy), ours, paper))
     return rows
+
+
+def variants_data(lb: Leaderboard) -> list[tuple[str, dict[str, str]]]:
+    """Rows (label, metric -> cell) of the ``table3-variants`` suite (its aggregate over
+    every variant), in the order of :func:`table3_data`."""
+    rows = []
+    for r in suite_results(lb, VARIANTS_SUITE):
+        rows.append((_label(lb, r.policy), {m: tables.cell(r.aggregate, m)
+                                            for m in TABLE3_OURS}))
+    return rows
+
+
+def minimum_text(lb: Leaderboard) -> str:
+    """The geometric minima of the maximum error: table3 and each variant."""
+    parts = []
+    for name in (TABLE3_SCENARIO, *lb.suites.get(VARIANTS_SUITE, [])):
+        cm = geometric_minimum_cm(lb, name)
+        if cm is not None and any(name in r.scenes for r in lb.results):
+            parts.append(f"{name} {cm:.1f} cm")
+    if not parts:
+        return ""
+    return ("Geometric minimum of Max error (sur_gym.ideal.min_max_error_m: no "
+            "collision-free run can stay closer to the straight reference): " +
+            ", ".join(parts) + ". Max ideal error is measured against the ideal avoidance "
+            "trajectory (docs/evaluation.md), as the paper's column is.")
+
+
+def _table3_headers() -> list[str]:
+    headers = ["method"]
+    for m in TABLE3_METRICS:
+        headers += [f"{tables.header(m)} ours", "paper"]
+    return [*headers, f"{tables.header('max_ideal_error_m')} ours", "Success (%) ours"]
+
+
+def _variant_headers() -> list[str]:
+    return ["method", *(f"{tables.header(m)}" for m in TABLE3_OURS)]
 
 
 # ----- Markdown -------------------------------------------------------------------------
@@ -165,40 +285,62 @@ def _md_results(results: Sequence[ResultsFile], aggs: Sequence, summary: bool = 
     return _md_table(["policy", "episodes", *map(tables.header, tables.COLUMNS)], rows)
 
 
+def _md_tracks(lb: Leaderboard, results: Sequence[ResultsFile], scenario: str | None
+               ) -> list[str]:
+    """One table per track of ``results``: the suite summary (``scenario`` None) or one
+    scenario's."""
+    lines = []
+    for title, rs in tracks(lb, results):
+        aggs = [r.aggregate if scenario is None else r.per_scenario[scenario] for r in rs]
+        if title:
+            lines += [f"{title}:", ""]
+        lines += _md_results(rs, aggs, summary=scenario is None) + [""]
+    return lines
+
+
+def _md_table3(lb: Leaderboard) -> list[str]:
+    t3 = table3_data(lb)
+    if not t3:
+        return []
+    lines = ["## Table 3 (`table3`): ours beside the paper", "", PAPER_NOTE, ""]
+    rows = []
+    for _, label, ours, paper in t3:
+        row = [label]
+        for m in TABLE3_METRICS:
+            row += [ours[m], paper.get(m, "–")]
+        rows.append([*row, ours["max_ideal_error_m"], ours["success"]])
+    lines += _md_table(_table3_headers(), rows) + [""]
+    variants = variants_data(lb)
+    if variants:
+        count = len(lb.suites.get(VARIANTS_SUITE, []))
+        lines += [f"The same over the `{VARIANTS_SUITE}` suite ({count} variants; intervals "
+                  f"resample variants, then episodes):", ""]
+        lines += _md_table(_variant_headers(), [[label, *(c[m] for m in TABLE3_OURS)]
+                                                for label, c in variants]) + [""]
+    note = minimum_text(lb)
+    return lines + ([note, ""] if note else [])
+
+
 def render_markdown(lb: Leaderboard) -> str:
     lines = ["# sur-gym leaderboard", "", protocol_text(lb), "",
-             "Cells: IQM [95 % CI] (success: rate [95 % Wilson CI]; collisions: mean, the "
-             "collision rate); bold: best in column. "
+             "Cells: IQM [95 % CI] (success: rate [95 % CI]; collisions: mean, the "
+             "collision rate); bold: best in column, within a track. "
              "Figures are in `leaderboard.html`.", ""]
     notes = findings(lb)
     if notes:
         lines += ["## Findings", "", *[f"- {n}" for n in notes], ""]
-    t3 = table3_data(lb)
-    if t3:
-        lines += ["## Table 3 (`table3`): ours beside the paper", "",
-                  "Paper: real pool, one run per method. Ours: simulation, IQM [95 % CI] "
-                  "over the successful episodes.", ""]
-        headers = ["method"]
-        for m in TABLE3_METRICS:
-            headers += [f"{tables.header(m)} ours", "paper"]
-        headers.append("Success (%) ours")
-        rows = []
-        for _, label, ours, paper in t3:
-            row = [label]
-            for m in TABLE3_METRICS:
-                row += [ours[m], paper.get(m, "–")]
-            rows.append([*row, ours["success"]])
-        lines += _md_table(headers, rows) + [""]
+    lines += _md_table3(lb)
     for suite, names in lb.suites.items():
         results = suite_results(lb, suite)
         if not results:
             continue
-        lines += [f"## Suite `{suite}`", "", "All scenarios (stratified by scenario):", ""]
-        lines += _md_results(results, [r.aggregate for r in results], summary=True) + [""]
+        lines += [f"## Suite `{suite}`", "",
+                  "All scenarios (intervals resample scenarios, then episodes):", ""]
+        lines += _md_tracks(lb, results, None)
         for name in names:
             have = [r for r in results if name in r.per_scenario]
             lines += [f"### `{name}`", ""]
-            lines += _md_results(have, [r.per_scenario[name] for r in have]) + [""]
+            lines += _md_tracks(lb, have, name)
     lines += _md_multi(lb)
     lines += ["## Provenance", ""]
     lines += _md_table(["", ""], [[k, v] for k, v in provenance_rows(lb)]) + [""]
@@ -207,7 +349,7 @@ def render_markdown(lb: Leaderboard) -> str:
 
 def _multi_title(suite: str, scenario: str | None, section) -> str:
     if scenario is None:
-        return "All scenarios (stratified by scenario):"
+        return "All scenarios (intervals resample scenarios, then robot-episodes):"
     return f"`{scenario}` ({section.robots.get(scenario, '?')} robots)"
 
 
@@ -232,7 +374,8 @@ def _md_multi(lb: Leaderboard) -> list[str]:
             cells = [multi_board.cell(r, c) for c in multi_board.COLUMNS]
             if i in best:
                 cells[0] = f"**{cells[0]}**"
-            name = f"*{r.policy}*" if r.policy in section.agents else r.policy
+            name = multi_board.label(section, r.policy)
+            name = f"*{name}*" if r.policy in section.agents else name
             body.append([name, str(r.episodes), str(r.agent_episodes), *cells])
         lines += _md_table(headers, body) + [""]
     return lines
@@ -251,6 +394,7 @@ td.best{font-weight:bold;background:#eef8ee}td.paper{background:#fbf6e9}
 .ci{color:#666;font-size:.82em;display:block}.agent{font-style:italic}
 figure{margin:.5em 0 1.2em}figure img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:.85em;color:#555}.note{color:#555;font-size:.9em}
+.privileged{border-left:4px solid #c9a227;padding-left:.6em}
 """
 
 IMAGE_CHECK_JS = """
@@ -296,6 +440,19 @@ def _html_results(lb: Leaderboard, table_id: str, results: Sequence[ResultsFile]
             f"<th>episodes</th>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table>")
 
 
+def _html_tracks(lb: Leaderboard, table_id: str, results: Sequence[ResultsFile],
+                 scenario: str | None) -> str:
+    """One table per track (the privileged one marked, with ``-privileged`` ids)."""
+    parts = []
+    for title, rs in tracks(lb, results):
+        aggs = [r.aggregate if scenario is None else r.per_scenario[scenario] for r in rs]
+        table = _html_results(lb, table_id + ("-privileged" if title else ""), rs, aggs,
+                              summary=scenario is None)
+        parts.append(f'<div class="privileged"><p class="note">{_e(title)}</p>{table}</div>'
+                     if title else table)
+    return "".join(parts)
+
+
 def _img(png: bytes, alt: str, caption: str) -> str:
     data = base64.b64encode(png).decode("ascii")
     return (f'<figure><img src="data:image/png;base64,{data}" alt="{_e(alt)}">'
@@ -327,23 +484,43 @@ def _figures(lb: Leaderboard, results: Sequence[ResultsFile], scenario: str) -> 
                  f"{seed_txt}); below: when an obstacle is within the activation radius."))
 
 
+def _html_table(table_id: str, headers: Sequence[str], rows: Sequence[Sequence[str]],
+                paper_columns: Sequence[int] = ()) -> str:
+    def attr(k: int) -> str:
+        return ' class="paper"' if k in paper_columns else ""
+
+    head = "".join(f"<th{attr(k)}>{_e(h)}</th>" for k, h in enumerate(headers))
+    body = "".join("<tr>" + "".join(f"<td{attr(k)}>{_e(c)}</td>" for k, c in enumerate(row))
+                   + "</tr>" for row in rows)
+    return (f'<table class="results" id="{_e(table_id)}"><thead><tr>{head}</tr></thead>'
+            f"<tbody>{body}</tbody></table>")
+
+
 def _html_table3(lb: Leaderboard) -> str:
     rows = table3_data(lb)
     if not rows:
         return ""
-    head = "".join(f'<th>{_e(tables.header(m))} ours</th><th class="paper">paper</th>'
-                   for m in TABLE3_METRICS)
     body = []
-    for policy, label, ours, paper in rows:
-        cls = ' class="agent"' if is_agent(lb, policy) else ""
-        cells = "".join(f'<td>{_e(ours[m])}</td><td class="paper">{_e(paper.get(m, "–"))}'
-                        f"</td>" for m in TABLE3_METRICS)
-        body.append(f"<tr><td{cls}>{_e(label)}</td>{cells}<td>{_e(ours['success'])}</td></tr>")
-    return ('<h2 id="table3">Table 3 (<code>table3</code>): ours beside the paper</h2>'
-            '<p class="note">Paper: real pool, one run per method. Ours: simulation, '
-            "IQM [95 % CI] over the protocol's successful episodes.</p>"
-            f'<table class="results" id="table3-comparison"><thead><tr><th>method</th>{head}'
-            f"<th>Success (%) ours</th></tr></thead><tbody>{''.join(body)}</tbody></table>")
+    for _, label, ours, paper in rows:
+        row = [label]
+        for m in TABLE3_METRICS:
+            row += [ours[m], paper.get(m, "–")]
+        body.append([*row, ours["max_ideal_error_m"], ours["success"]])
+    paper_columns = [2 + 2 * k for k in range(len(TABLE3_METRICS))]
+    parts = ['<h2 id="table3">Table 3 (<code>table3</code>): ours beside the paper</h2>',
+             f'<p class="note">{_e(PAPER_NOTE)}</p>',
+             _html_table("table3-comparison", _table3_headers(), body, paper_columns)]
+    variants = variants_data(lb)
+    if variants:
+        parts += [f'<p class="note">The same over the <code>{VARIANTS_SUITE}</code> suite '
+                  f"(intervals resample variants, then episodes):</p>",
+                  _html_table("table3-variants-comparison", _variant_headers(),
+                              [[label, *(c[m] for m in TABLE3_OURS)]
+                               for label, c in variants])]
+    note = minimum_text(lb)
+    if note:
+        parts.append(f'<p class="note">{_e(note)}</p>')
+    return "".join(parts)
 
 
 def _html_multi(lb: Leaderboard) -> str:
@@ -373,7 +550,8 @@ def _html_multi(lb: Leaderboard) -> str:
                 best_cls = ' class="best"' if c == "success" and i in best else ""
                 ci_html = f'<span class="ci">{_e(ci)}</span>' if ci else ""
                 cells.append(f"<td{best_cls}>{_e(point)}{ci_html}</td>")
-            body.append(f"<tr><td{cls}>{_e(r.policy)}</td><td>{r.episodes}</td>"
+            body.append(f"<tr><td{cls}>{_e(multi_board.label(section, r.policy))}</td>"
+                        f"<td>{r.episodes}</td>"
                         f"<td>{r.agent_episodes}</td>{''.join(cells)}</tr>")
         table_id = f"multi-{_slug(suite)}" + (f"-{_slug(scenario)}" if scenario else "")
         parts.append(f'<table class="results multi" id="{_e(table_id)}"><thead><tr>'
@@ -384,9 +562,9 @@ def _html_multi(lb: Leaderboard) -> str:
 
 def render_html(lb: Leaderboard, figures: bool = True) -> str:
     parts = ["<h1>sur-gym leaderboard</h1>", f'<p class="note">{_e(protocol_text(lb))}</p>',
-             '<p class="note">Cells: IQM with its 95 % CI below it (success: rate with a 95 % '
-             "Wilson CI; collisions: mean, the collision rate); highlighted: best in column; "
-             "italic: learned agents.</p>"]
+             '<p class="note">Cells: IQM with its 95 % CI below it (success: rate with its '
+             "95 % CI; collisions: mean, the collision rate); highlighted: best in column, "
+             "within a track; italic: learned agents.</p>"]
     notes = findings(lb)
     if notes:
         parts.append("<h2>Findings</h2><ul>" + "".join(f"<li>{_e(n)}</li>" for n in notes) +
@@ -397,14 +575,14 @@ def render_html(lb: Leaderboard, figures: bool = True) -> str:
         if not results:
             continue
         parts.append(f'<h2 id="suite-{_slug(suite)}">Suite <code>{_e(suite)}</code></h2>')
-        parts.append(_html_results(lb, f"table-{_slug(suite)}", results,
-                                   [r.aggregate for r in results], summary=True))
+        parts.append('<p class="note">All scenarios (intervals resample scenarios, then '
+                     "episodes):</p>")
+        parts.append(_html_tracks(lb, f"table-{_slug(suite)}", results, None))
         plotted = set(plotted_scenarios(lb, suite)) if figures else set()
         for name in names:
             have = [r for r in results if name in r.per_scenario]
             parts.append(f"<h3>{_e(name)}</h3>")
-            parts.append(_html_results(lb, f"table-{_slug(suite)}-{_slug(name)}", have,
-                                       [r.per_scenario[name] for r in have]))
+            parts.append(_html_tracks(lb, f"table-{_slug(suite)}-{_slug(name)}", have, name))
             if name in plotted:
                 parts.append(_figures(lb, have, name))
     parts.append(_html_multi(lb))

@@ -99,11 +99,23 @@ def best_cells(aggs: Sequence, name: str, summary: bool = False) -> set[int]:
 
 def protocol_summary(protocol: dict) -> str:
     """"<name> protocol: G seed groups x E episodes per scenario (episode seeds a..b, ...)",
-    shared by the single- and multi-robot sections."""
+    and the many-layout suites' own count if they have one; shared by the single- and
+    multi-robot sections."""
     p = protocol
-    seeds = ", ".join(f"{s}..{s + p['episodes'] - 1}" for s in p.get("group_seeds", []))
-    return (f"{p.get('name', '?')} protocol: {p['seed_groups']} seed groups x "
-            f"{p['episodes']} episodes per scenario (episode seeds {seeds})")
+
+    def seeds(episodes: int) -> str:
+        return ", ".join(f"{s}..{s + episodes - 1}" if episodes > 1 else f"{s}"
+                         for s in p.get("group_seeds", []))
+
+    text = (f"{p.get('name', '?')} protocol: {p['seed_groups']} seed groups x "
+            f"{p['episodes']} episodes per scenario (episode seeds {seeds(p['episodes'])})")
+    own = {suite: n for suite, n in p.get("episodes_per_suite", {}).items()
+           if n != p["episodes"]}
+    for n in sorted(set(own.values())):
+        names = ", ".join(f"`{suite}`" for suite, m in own.items() if m == n)
+        text += (f"; {p['seed_groups']} x {n} episode{'s' if n > 1 else ''} per layout on "
+                 f"{names} (seeds {seeds(n)})")
+    return text
 
 
 def beat_verdict(agent, baseline) -> str:

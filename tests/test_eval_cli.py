@@ -120,7 +120,7 @@ def test_standard_suites():
     assert load_suite("paper").names == SHIPPED_SCENARIOS
     for level in ("easy", "medium", "hard"):
         s = load_suite(f"procedural-{level}")
-        assert len(s.names) == 10 and all(n.startswith(f"procedural-{level}@")
+        assert len(s.names) >= 50 and all(n.startswith(f"procedural-{level}@")
                                           for n in s.names)
 
 

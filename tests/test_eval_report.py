@@ -193,8 +193,10 @@ def test_reduced_multi_section_leaves_out_aco_and_says_so(multi_board_run):
         pytest.skip("baselines' aco is not registered")
     reduced, left_out = multi_policies(PROTOCOLS["reduced"])
     assert "aco" not in reduced and "aco" in left_out and "smc-apf" in reduced
-    full, none = multi_policies(PROTOCOLS["full"])
-    assert "aco" in full and none == {} and set(full) - set(reduced) == {"aco"}
+    full, left_out_full = multi_policies(PROTOCOLS["full"])
+    assert "aco" in full and set(full) - set(reduced) == {"aco"}
+    # the oracle is no oracle among robots: left out of both unless named
+    assert "oracle" not in full and set(left_out_full) <= {"oracle"}
     assert multi_policies(PROTOCOLS["reduced"], ["aco"]) == (["aco"], {})  # named: runs
     lb, _ = multi_board_run
     section = MultiSection.model_validate(
@@ -206,3 +208,34 @@ def test_a_leaderboard_without_multi_section_renders_as_before(board):
     assert board.multi is None
     assert "Multi-robot" not in render_markdown(board)
     assert 'id="multi"' not in render_html(board, figures=False)
+
+
+def test_privileged_policies_have_their_own_track(tmp_path):
+    from eval.report import findings, tracks
+
+    lb = synthetic_leaderboard(policies=("smc-apf", "oracle", "test-agent"))
+    lb = lb.model_copy(update={"protocol": {**lb.protocol, "privileged": ["oracle"]}})
+    sensor, privileged = tracks(lb, lb.results[:0] + [r for r in lb.results
+                                                      if r.scenario == "paper"])
+    assert sensor[0] is None and "oracle" not in [r.policy for r in sensor[1]]
+    assert privileged[0].startswith("Privileged track")
+    assert [r.policy for r in privileged[1]] == ["oracle"]
+    md = render_markdown(lb)
+    summary = md.split("## Suite `paper`")[1].split("###")[0]
+    main, track = summary.split("Privileged track")
+    assert "| oracle |" not in main and "| oracle |" in track and "| smc-apf |" in main
+    assert "oracle (privileged)" in md.split("## Suite")[0]  # marked in Table 3 too
+    notes = findings(lb)
+    assert any("privileged track" in n and "oracle" in n for n in notes)
+    assert not any("highest success rate" in n and "oracle" in n for n in notes)
+    html = render_html(lb, figures=False)
+    assert 'id="table-paper-privileged"' in html and 'class="privileged"' in html
+
+
+def test_table3_shows_the_geometric_minimum_and_the_ideal_error(board):
+    md = render_markdown(board)
+    section = md.split("## Table 3")[1].split("## Suite")[0]
+    assert "Max ideal error (cm) ours" in section
+    assert "Geometric minimum of Max error" in section and "table3 32.0 cm" in section
+    assert "real pool, one run per method" in section and "ideal trajectory" in section
+    assert "stratified" not in md and "Wilson CI]" not in md

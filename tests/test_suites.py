@@ -1,0 +1,96 @@
+"""The shipped suites: sizes, feasibility of the Table 3 variants, a dev set apart."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from eval.evaluate import episode_seeds
+from eval.freeze import DEV_EPISODE_SEED, FILTER_EPISODE_SEEDS
+from eval.leaderboard import PROTOCOLS
+from eval.suites import DEV_SUITE, STANDARD_SUITES, available_suites, load_suite
+from sur_gym.ideal import ideal_path, min_max_error_m
+from sur_gym.parameters import HULL_RADIUS_M
+from sur_gym.scenarios import TABLE3_VARIANTS, load_scenario
+
+LAYOUT_FIELDS_IGNORED = ("name", "description", "paper_ref")
+
+
+def layout_hash(scenario) -> str:
+    """A scenario's content without its names: two suites share a layout when it matches."""
+    data = {k: v for k, v in scenario.to_dict().items() if k not in LAYOUT_FIELDS_IGNORED}
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def suites():
+    return {name: load_suite(name) for name in available_suites()}
+
+
+def test_the_procedural_suites_hold_fifty_layouts_and_none_they_rejected(suites):
+    for level in ("easy", "medium", "hard"):
+        s = suites[f"procedural-{level}"]
+        assert len(s.names) >= 50
+        assert all(n.startswith(f"procedural-{level}@") for n in s.names)
+        assert not set(s.rejected) & set(s.names)
+
+
+def test_table3_variants_are_shipped_feasible_and_differ_by_seed(suites):
+    s = suites["table3-variants"]
+    assert len(s.names) >= 8 and set(s.names) == set(TABLE3_VARIANTS)
+    for name in s.names:
+        scen = load_scenario(name)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # an incomplete ideal path warns
+            ideal = ideal_path(scen)
+        assert ideal.complete, name
+        bound = min_max_error_m(scen)
+        assert np.isfinite(bound) and bound < 1.0, name
+        lo, hi = np.asarray(scen.bounds.min_m), np.asarray(scen.bounds.max_m)
+        assert np.all(ideal.path_m >= lo + HULL_RADIUS_M - 1e-6), name  # the hull fits
+        assert np.all(ideal.path_m <= hi - HULL_RADIUS_M + 1e-6), name
+        noise = scen.disturbance
+        assert noise.current.speed_std_mps > 0 or noise.force_noise.max_n > 0, name
+
+
+def test_the_oracle_solves_every_table3_variant():
+    from baselines import make_policy
+    from eval.rollout import run_episodes
+
+    policy = make_policy("oracle")
+    for name in TABLE3_VARIANTS:
+        (row,) = run_episodes(policy, name, [0])
+        assert row["metrics"]["success"], name
+
+
+def test_the_dev_set_shares_no_layout_and_no_seed_with_any_suite(suites):
+    dev = suites[DEV_SUITE]
+    assert DEV_SUITE not in STANDARD_SUITES
+    assert dev.episode_seed == DEV_EPISODE_SEED
+    dev_layouts = {layout_hash(load_scenario(spec)): name
+                   for spec, name in zip(dev.specs, dev.names)}
+    for other in STANDARD_SUITES:
+        s = suites[other]
+        assert s.episode_seed is None  # the leaderboard's own seeds
+        shared = [n for spec, n in zip(s.specs, s.names)
+                  if layout_hash(load_scenario(spec)) in dev_layouts]
+        assert not shared, f"{other} shares layouts with the dev set: {shared}"
+    # episode seeds: every leaderboard protocol's against the dev set's, with as many
+    # groups and episodes as the largest protocol
+    full = PROTOCOLS["full"]
+    board = {s for p in PROTOCOLS.values() for e in {p.episodes, p.layout_episodes or 1}
+             for g in episode_seeds(p.seed, e, p.seed_groups) for s in g}
+    dev_seeds = {s for g in episode_seeds(dev.episode_seed, full.episodes, full.seed_groups)
+                 for s in g}
+    assert not board & dev_seeds
+    assert not (board | dev_seeds) & set(FILTER_EPISODE_SEEDS)  # the filter's seeds, too
+
+
+def test_rejected_layouts_are_not_loaded(tmp_path):
+    (tmp_path / "s.yaml").write_text(
+        "schema: sur-suite/1\nname: s\nscenarios: [table3]\nrejected: [not-a-scenario]\n")
+    assert load_suite(tmp_path / "s.yaml").rejected == ("not-a-scenario",)
