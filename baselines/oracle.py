@@ -99,6 +99,7 @@ class OracleConfig:
     timing_cell_m: float = 0.025  # the passage table: arc-length cells ...
     timing_step_s: float = 0.4  # ... and time steps
     backing_cells: int = 2  # the table may back up this many cells a step
+    timing_blur_steps: int = 1  # a state is open if open this many steps before and after
     timing_margins_m: tuple[float, ...] = (0.25, 0.15, 0.08)  # hull to mover, in turn
     speeds_mps: tuple[float, ...] = (-0.15, -0.05, 0.0, 0.05, 0.1, 0.15, 0.2, 0.25)
     horizon_s: float = 8.0
@@ -383,8 +384,10 @@ def passage_table(plan: np.ndarray, limits: np.ndarray, movers: np.ndarray,
     for m in range(len(movers)):
         clear = surface_distances(points[None], centres[:, m, None], movers[m]) - HULL_RADIUS_M
         open_ &= (clear >= margin_m) | (times >= arrival[m])[:, None]
-    open_[1:] &= open_[:-1].copy()  # and the step before: the schedule may run late ...
-    open_[:-1] &= open_[1:].copy()  # ... or early by one step
+    closed = ~open_  # open only if open ``timing_blur_steps`` before and after too: the
+    for shift in range(1, config.timing_blur_steps + 1):  # robot may run late or early
+        open_[shift:] &= ~closed[:-shift]
+        open_[:-shift] &= ~closed[shift:]
     most = np.maximum(1, np.floor(np.interp(at, grid, limits) * step / cell + 1e-9)).astype(int)
     moves = np.arange(int(most.max()), -config.backing_cells - 1, -1)
     index = np.arange(cells)
@@ -494,7 +497,7 @@ class OraclePolicy(Policy):
                                 self.cfg.resample_m)
                 if any(np.array_equal(plan, c.plan) for c in candidates):
                     continue
-                limits = self._corner_speeds(plan)
+                limits = self._speed_limits(plan, scenario)
                 table = self._passage(plan, limits, movers, scenario.time_limit_s)
                 candidates.append(_RobotPlan(plan, limits, movers, table))
                 if arrival_step(table) < math.inf:  # the pillar plan if it has a passage
@@ -532,6 +535,20 @@ class OraclePolicy(Policy):
             self._pool_offsets[key] = self._pool.size
             self._pool = np.concatenate([self._pool, table.ravel()])
         return self._pool_offsets[key]
+
+    def _speed_limits(self, plan: np.ndarray, scenario) -> np.ndarray:
+        """Speed limit over ground at every plan point: the curvature's
+        (:meth:`_corner_speeds`), and what the hull makes through the water at the cruise
+        speed plus the mean current along the plan (a head current slows it; the passage
+        table must not count on speed the robot does not have)."""
+        current = scenario.disturbance.current
+        flow = current.speed_mps * np.array([math.cos(current.direction_rad),
+                                             math.sin(current.direction_rad), 0.0])
+        tangents = unit(np.diff(plan, axis=0))
+        along = np.concatenate([tangents, tangents[-1:]]) @ flow
+        reach = np.clip(self.cfg.cruise_speed_mps + along, self.cfg.min_corner_speed_mps,
+                        self.cfg.cruise_speed_mps)
+        return np.minimum(self._corner_speeds(plan), reach)
 
     def _corner_speeds(self, plan: np.ndarray) -> np.ndarray:
         """Speed limit at every plan point: the speed at which the plan's curvature there

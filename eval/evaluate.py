@@ -31,7 +31,7 @@ import numpy as np
 from eval import stats
 from eval.aggregate import aggregate, per_scenario
 from eval.metrics import error_series
-from eval.results import SCHEMA, Meta, ResultsFile
+from eval.results import SCHEMA, Aggregate, Meta, ResultsFile
 from eval.rollout import ENV_ID, run_mixed
 from eval.suites import Suite
 from policies import load_policy
@@ -61,6 +61,10 @@ class Job:
     env_id: str = ENV_ID
     # the scenario specs whose trajectories are kept (None: every scenario's)
     trajectory_specs: frozenset[str] | None = None
+    # a job that holds all of its suite's episodes may compute the results file's
+    # statistics itself, in the worker: the suite's scenario names in order, and resamples
+    suite_names: tuple[str, ...] | None = None
+    n_resamples: int | None = None
 
     @property
     def scenarios(self) -> list[str]:
@@ -74,6 +78,16 @@ class JobResult:
     trajectories: list[dict[str, Any]]
     scenes: dict[str, dict[str, Any]]
     wall_time_s: float
+    # the statistics of a job that holds its whole suite (``job.n_resamples`` set)
+    statistics: tuple[Aggregate, dict[str, Aggregate]] | None = None
+
+
+def suite_order(names: Sequence[str], episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``episodes`` sorted as a results file holds them: by the suite's scenario order
+    (``names``), seed group and seed."""
+    order = {name: i for i, name in enumerate(names)}
+    return sorted(episodes, key=lambda e: (order.get(e["scenario"], len(order)), e["scenario"],
+                                           e["seed_group"], e["seed"]))
 
 
 def episode_seeds(seed: int, episodes: int, seed_groups: int) -> list[tuple[int, ...]]:
@@ -90,11 +104,12 @@ def episode_seeds(seed: int, episodes: int, seed_groups: int) -> list[tuple[int,
 
 def plan(policy: str, suite: Suite, episodes: int, seed: int = 0, seed_groups: int = 1,
          trust: bool = False, trajectories: str = "first", min_jobs: int = 1,
-         env_id: str = ENV_ID, trajectory_scenarios: Sequence[str] | None = None
-         ) -> list[Job]:
+         env_id: str = ENV_ID, trajectory_scenarios: Sequence[str] | None = None,
+         n_resamples: int | None = None) -> list[Job]:
     """The jobs of one policy on one suite (see the module docstring): ``min_jobs`` jobs
     (fewer if there are fewer episodes), episodes dealt round-robin, longest first;
-    ``trajectory_scenarios`` (scenario names) narrows the kept trajectories to those."""
+    ``trajectory_scenarios`` (scenario names) narrows the kept trajectories to those;
+    with ``n_resamples`` a single job computes the statistics in its worker."""
     if trajectories not in TRAJECTORY_MODES:
         raise ValueError(f"trajectories must be one of {TRAJECTORY_MODES}, got "
                          f"{trajectories!r}")
@@ -108,12 +123,15 @@ def plan(policy: str, suite: Suite, episodes: int, seed: int = 0, seed_groups: i
         wanted = set(trajectory_scenarios)
         keep = frozenset(spec for spec, name in zip(suite.specs, suite.names) if name in wanted)
     chunks = min(len(items), max(1, min_jobs))
+    whole = chunks == 1 and n_resamples is not None
     jobs = []
     for c in range(chunks):
         part = tuple(items[c::chunks])
         cost = sum(limits[spec] for spec, _, _ in part)
         jobs.append(Job(policy, part, suite.name, trust, trajectories, seed, cost=cost,
-                        env_id=env_id, trajectory_specs=keep))
+                        env_id=env_id, trajectory_specs=keep,
+                        suite_names=tuple(suite.names) if whole else None,
+                        n_resamples=n_resamples if whole else None))
     return jobs
 
 
@@ -170,7 +188,13 @@ def run_job(job: Job, worker: bool = False) -> JobResult:
         if row["trajectory"] is not None:
             trajectories.append(trajectory_record(row["trajectory"], name, row["seed"],
                                                   job.max_points))
-    return JobResult(job, episodes, trajectories, scenes, time.perf_counter() - start)
+    statistics = None
+    if job.n_resamples is not None and job.suite_names is not None:
+        ordered = suite_order(job.suite_names, episodes)
+        statistics = (aggregate(ordered, job.n_resamples),
+                      per_scenario(ordered, job.n_resamples))
+    return JobResult(job, episodes, trajectories, scenes, time.perf_counter() - start,
+                     statistics)
 
 
 def worker_run_job(job: Job) -> JobResult:
@@ -180,11 +204,11 @@ def worker_run_job(job: Job) -> JobResult:
 
 def assemble(policy: str, suite: Suite, results: Sequence[JobResult], meta: Meta,
              n_resamples: int = stats.N_RESAMPLES) -> ResultsFile:
-    """The results file of one policy on one suite from its job results."""
+    """The results file of one policy on one suite from its job results (statistics that
+    a single job of the whole suite computed with the same resamples are taken as they
+    are: the same episodes in the same order give the same numbers)."""
     order = {name: i for i, name in enumerate(suite.names)}
-    episodes = [e for r in results for e in r.episodes]
-    episodes.sort(key=lambda e: (order.get(e["scenario"], len(order)), e["scenario"],
-                                 e["seed_group"], e["seed"]))
+    episodes = suite_order(suite.names, [e for r in results for e in r.episodes])
     trajectories = sorted((t for r in results for t in r.trajectories),
                           key=lambda t: (order.get(t["scenario"], len(order)), t["seed"]))
     scenes: dict[str, dict] = {}
@@ -192,7 +216,10 @@ def assemble(policy: str, suite: Suite, results: Sequence[JobResult], meta: Meta
         for name, scene in r.scenes.items():
             scenes.setdefault(name, scene)
     names = list(dict.fromkeys(e["scenario"] for e in episodes))
+    done = (results[0].statistics if len(results) == 1 and results[0].job.n_resamples
+            == n_resamples and results[0].job.suite_names == tuple(suite.names) else None)
+    summary, scenarios = done or (aggregate(episodes, n_resamples),
+                                  per_scenario(episodes, n_resamples))
     return ResultsFile(schema=SCHEMA, policy=policy, scenario=suite.name, scenarios=names,
-                       episodes=episodes, aggregate=aggregate(episodes, n_resamples),
-                       per_scenario=per_scenario(episodes, n_resamples),
+                       episodes=episodes, aggregate=summary, per_scenario=scenarios,
                        trajectories=trajectories, scenes=scenes, meta=meta)

@@ -10,7 +10,8 @@ A suite of fifty layouts learns more from another layout than from another seed 
 same one (its intervals resample layouts first), so it spends its episodes on layouts.
 
 A (policy, suite) is one job (a queue of its episodes through up to 128 sub-envs); all
-jobs of the leaderboard share one pool (longest first), then are assembled into one results
+jobs of the leaderboard share one pool (longest first); each computes its statistics in
+its worker (in parallel, while other jobs run), and they are assembled into one results
 file per (policy, suite) and into a :class:`eval.results.Leaderboard`, from which
 :mod:`eval.report` writes the Markdown, JSON and HTML files. Only the trajectories the
 report draws are kept (:func:`eval.report.plotted_names`). Policies that know more than
@@ -137,7 +138,8 @@ def run_leaderboard(protocol: Protocol, policies: Sequence[str] | None = None,
     jobs = [job for p in chosen for s in loaded.values()
             for job in plan(p, s, protocol.episodes_on(s.name), protocol.seed,
                             protocol.seed_groups, env_id=env_id,
-                            trajectory_scenarios=plotted_names(s.name, s.names))]
+                            trajectory_scenarios=plotted_names(s.name, s.names),
+                            n_resamples=n_resamples)]
     by_key: dict[tuple[str, str], list[JobResult]] = {}
     if jobs:
         for result in execute(jobs, backend, workers, address, progress, desc="leaderboard"):
