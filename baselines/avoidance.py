@@ -35,9 +35,168 @@ from __future__ import annotations
 
 import dataclasses
 
+import numba
 import numpy as np
 
-from baselines.common import Decoded, angle_of, wrap
+from baselines.common import Decoded, wrap
+
+# settings vector of the memory kernel (one array keeps numba's call overhead small)
+(_HALF, _MIN_R, _MAX_R, _TTL, _KEEP, _MERGE, _CARVE_MARGIN, _CARVE_TOL, _BEYOND,
+ _EXPLAIN_MARGIN, _EXPLAIN_TOL, _LOST_JUMP, _LOST_TURN, _DT, _MOMENTARY,
+ _DROP_UNSUPPORTED) = range(16)
+_MAX_GROUPS = 8  # echo groups that can explain one reading
+
+
+@numba.njit(cache=True, inline="always")
+def _wrap1(a: float) -> float:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@numba.njit(cache=True)
+def _insert_point(pts, stamp, valid, pending, group, i, px, py, pz, clock, merge_m, gid):
+    """Store one point for robot i: merge with a stored point nearer than ``merge_m``,
+    else take a free slot or the oldest one."""
+    k_near, gap_near = -1, np.inf
+    for k in range(pts.shape[1]):
+        if valid[i, k]:
+            g = np.sqrt((pts[i, k, 0] - px) ** 2 + (pts[i, k, 1] - py) ** 2
+                        + (pts[i, k, 2] - pz) ** 2)
+            if g < gap_near:
+                k_near, gap_near = k, g
+    if k_near >= 0 and gap_near < merge_m:
+        stamp[i, k_near] = clock
+        pending[i, k_near] = False
+        return
+    slot, oldest = 0, np.inf
+    for k in range(pts.shape[1]):
+        age = stamp[i, k] if valid[i, k] else -np.inf
+        if age < oldest:
+            slot, oldest = k, age
+    pts[i, slot, 0], pts[i, slot, 1], pts[i, slot, 2] = px, py, pz
+    group[i, slot] = gid
+    stamp[i, slot] = clock
+    valid[i, slot] = True
+    pending[i, slot] = False
+
+
+@numba.njit(cache=True)
+def _memory_update(pts, stamp, valid, pending, group, next_group, prev_range, prev_az,
+                   clock, pos, rot, target_w, ranges, suppress_from, mount_b, dirs_b, arc,
+                   s, fresh, echo0, echo_point, mount_out, beam_horiz, level_echo_point):
+    """:meth:`SonarMemory.update` for every robot (see the class docstring)."""
+    n, cap = valid.shape
+    half, max_r, min_r = s[_HALF], s[_MAX_R], s[_MIN_R]
+    cos_carve = np.cos(half - s[_CARVE_MARGIN])
+    cos_explain = np.cos(half + s[_EXPLAIN_MARGIN])
+    explains = np.zeros(cap, dtype=np.bool_)
+    through = np.zeros(cap, dtype=np.bool_)
+    inside = np.zeros(cap, dtype=np.bool_)
+    groups = np.zeros(_MAX_GROUPS, dtype=np.int64)
+    for i in range(n):
+        mount = np.empty(3)
+        for a in range(3):
+            mount[a] = pos[i, a] + rot[i, a, 0] * mount_b[0] + rot[i, a, 1] * mount_b[1] \
+                + rot[i, a, 2] * mount_b[2]
+        target_dist = np.sqrt((target_w[i, 0] - mount[0] + pos[i, 0]) ** 2
+                              + (target_w[i, 1] - mount[1] + pos[i, 1]) ** 2
+                              + (target_w[i, 2] - mount[2] + pos[i, 2]) ** 2)
+        now = clock[i]
+        # points near the robot do not age: an obstacle being passed is not forgotten
+        for k in range(cap):
+            if valid[i, k]:
+                if np.hypot(pts[i, k, 0] - pos[i, 0], pts[i, k, 1] - pos[i, 1]) < s[_KEEP]:
+                    stamp[i, k] = max(stamp[i, k], now - s[_TTL] + 1.0)
+                if now - stamp[i, k] >= s[_TTL]:
+                    valid[i, k] = False
+        for b in range(dirs_b.shape[0]):
+            bw = np.empty(3)
+            for a in range(3):
+                bw[a] = rot[i, a, 0] * dirs_b[b, 0] + rot[i, a, 1] * dirs_b[b, 1] \
+                    + rot[i, a, 2] * dirs_b[b, 2]
+            az = np.arctan2(bw[1], bw[0])
+            horiz = np.hypot(bw[0], bw[1])
+            reading = ranges[i, b]
+            echo = reading < max_r - 1e-3
+            use = echo and reading < target_dist + s[_BEYOND] and reading < suppress_from[i]
+            explained = False
+            for k in range(cap):
+                explains[k] = False
+                through[k] = False
+                inside[k] = False
+                if not valid[i, k]:
+                    continue
+                rx = pts[i, k, 0] - mount[0]
+                ry = pts[i, k, 1] - mount[1]
+                rz = pts[i, k, 2] - mount[2]
+                dist = np.sqrt(rx * rx + ry * ry + rz * rz)
+                cosang = (rx * bw[0] + ry * bw[1] + rz * bw[2]) / max(dist, 1e-9)
+                inside[k] = cosang > cos_explain
+                # echoes that stored points explain (inside the cone at that range)
+                explains[k] = (use and cosang > cos_explain
+                               and abs(dist - reading) < s[_EXPLAIN_TOL])
+                # carving: a point seen through is dropped unless the next reading
+                # confirms it (one dropout reads as "no echo" and must not erase the map)
+                through[k] = (cosang > cos_carve and dist > min_r + 0.05
+                              and dist < reading - s[_CARVE_TOL])
+            n_groups = 0
+            for k in range(cap):
+                if pending[i, k] and not explains[k]:
+                    valid[i, k] = False
+                pending[i, k] = through[k] and valid[i, k]
+                if explains[k]:
+                    stamp[i, k] = now
+                    explained = True
+                    known = False
+                    for j in range(n_groups):
+                        known = known or groups[j] == group[i, k]
+                    if not known and n_groups < _MAX_GROUPS:
+                        groups[n_groups] = group[i, k]
+                        n_groups += 1
+            # the obstacle that echoed lies inside this cone: the other points of the
+            # echoes that explain it, outside the cone, were possible places it is not at
+            if s[_DROP_UNSUPPORTED] > 0:
+                for k in range(cap):
+                    if valid[i, k] and not inside[k]:
+                        for j in range(n_groups):
+                            if group[i, k] == groups[j]:
+                                valid[i, k] = False
+            # edge event: an echo lost while the beam turns was at the trailing cone edge
+            last = prev_range[i, b]
+            turn = _wrap1(az - prev_az[i, b])
+            if (last < min(max_r - 1e-3, target_dist + s[_BEYOND])
+                    and (not echo or reading > last + s[_LOST_JUMP])
+                    and abs(turn) > s[_LOST_TURN] and last < suppress_from[i]):
+                h = az - np.sign(turn) * (half + s[_CARVE_MARGIN])
+                next_group[i] += 1
+                _insert_point(pts, stamp, valid, pending, group, i,
+                              mount[0] + last * horiz * np.cos(h),
+                              mount[1] + last * horiz * np.sin(h),
+                              mount[2] + last * bw[2], now, s[_MERGE], next_group[i])
+            prev_range[i, b] = reading
+            prev_az[i, b] = az
+            use = use and not explained
+            if b == 0:
+                fresh[i] = use
+                echo0[i] = echo and reading < target_dist + s[_BEYOND]
+                beam_horiz[i] = horiz
+                for a in range(3):
+                    echo_point[i, a] = mount[a] + reading * bw[a]
+                    mount_out[i, a] = mount[a]
+                level_echo_point[i, 0] = mount[0] + reading * horiz * np.cos(az)
+                level_echo_point[i, 1] = mount[1] + reading * horiz * np.sin(az)
+                level_echo_point[i, 2] = mount[2]
+            if use:  # a new echo: the arc across the cone, one group
+                next_group[i] += 1
+                for ang in arc:
+                    h = az + ang
+                    _insert_point(pts, stamp, valid, pending, group, i,
+                                  mount[0] + reading * horiz * np.cos(h),
+                                  mount[1] + reading * horiz * np.sin(h),
+                                  mount[2] + reading * bw[2], now, s[_MERGE], next_group[i])
+        if s[_MOMENTARY] > 0:  # no map: only the points of this reading are kept
+            for k in range(cap):
+                valid[i, k] = valid[i, k] and stamp[i, k] >= now
+        clock[i] = now + s[_DT]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,6 +215,11 @@ class MemoryConfig:
     explain_tolerance_m: float = 0.06  # ... and at the reading +- this explains an echo
     lost_jump_m: float = 0.3  # an echo lost or farther by this much ...
     lost_turn_rad: float = 0.01  # ... while the beam turned by this much: an edge event
+    # False: no map, only the current reading's points (what the beam shows right now)
+    persistent: bool = True
+    # an echo explained by stored points inside the cone drops the points of the same
+    # echoes that lie outside it (the intersection of cones: where the obstacle is not)
+    drop_unsupported: bool = True
 
 
 class SonarMemory:
@@ -72,6 +236,8 @@ class SonarMemory:
         self.stamp = np.zeros((0, k))
         self.valid = np.zeros((0, k), dtype=bool)
         self.pending = np.zeros((0, k), dtype=bool)
+        self.group = np.zeros((0, k), dtype=np.int64)
+        self.next_group = np.zeros(0, dtype=np.int64)
         self.prev_range = np.zeros((0, nb))
         self.prev_az = np.zeros((0, nb))
         self.clock = np.zeros(0)
@@ -87,6 +253,8 @@ class SonarMemory:
         self.stamp = np.zeros((n, k))
         self.valid = np.zeros((n, k), dtype=bool)
         self.pending = np.zeros((n, k), dtype=bool)
+        self.group = np.zeros((n, k), dtype=np.int64)  # the echo that stored each point
+        self.next_group = np.zeros(n, dtype=np.int64)
         self.prev_range = np.full((n, self.nb), self.geo["max_range"])
         self.prev_az = np.zeros((n, self.nb))
         self.clock = np.zeros(n)
@@ -108,90 +276,23 @@ class SonarMemory:
         self.prev_az[mask] = np.nan
         self.clock[mask] = 0.0
 
-    def _insert(self, p: np.ndarray, use: np.ndarray) -> None:
-        """Store points ``p`` [n, 3] for the robots in ``use`` (merging with a stored point
-        closer than ``merge_m``, else in a free or the oldest slot)."""
-        rows = np.arange(p.shape[0])
-        gap = np.linalg.norm(self.pts - p[:, None, :], axis=2)
-        gap = np.where(self.valid, gap, np.inf)
-        nearest = np.argmin(gap, axis=1)
-        merge = use & (gap[rows, nearest] < self.cfg.merge_m)
-        self.stamp[rows[merge], nearest[merge]] = self.clock[merge]
-        self.pending[rows[merge], nearest[merge]] = False
-        new = use & ~merge
-        if new.any():
-            slot = np.argmin(np.where(self.valid, self.stamp, -np.inf), axis=1)
-            r = rows[new]
-            self.pts[r, slot[new]] = p[new]
-            self.stamp[r, slot[new]] = self.clock[new]
-            self.valid[r, slot[new]] = True
-            self.pending[r, slot[new]] = False
-
     def update(self, dec: Decoded) -> None:
         """Fold one observation into the map, then advance the per-robot clock."""
         cfg, geo = self.cfg, self.geo
-        mount_w = dec.pos + np.einsum("nij,j->ni", dec.rot, geo["mount_b"])
-        target_dist = np.linalg.norm(dec.target_w - (mount_w - dec.pos), axis=1)
-        max_r, min_r, half = geo["max_range"], geo["min_range"], geo["half_angle"]
-        cos_carve = np.cos(half - cfg.carve_margin_rad)
-        cos_explain = np.cos(half + cfg.explain_margin_rad)
-        # points near the robot do not age: an obstacle being passed is not forgotten
-        near = np.hypot(*(self.pts - dec.pos[:, None, :])[..., :2].transpose(2, 0, 1)) \
-            < cfg.keep_radius_m
-        self.stamp = np.where(self.valid & near, np.maximum(self.stamp, self.clock[:, None]
-                                                            - cfg.ttl_s + 1.0), self.stamp)
-        self.valid &= (self.clock[:, None] - self.stamp) < cfg.ttl_s
-        for b in range(self.nb):
-            beam_w = np.einsum("nij,j->ni", dec.rot, geo["dirs_b"][b])
-            az = np.arctan2(beam_w[:, 1], beam_w[:, 0])
-            horiz = np.hypot(beam_w[:, 0], beam_w[:, 1])
-            reading = dec.ranges_m[:, b]
-            echo = reading < max_r - 1e-3
-            use = (echo & (reading < target_dist + cfg.beyond_target_m)
-                   & (reading < self.suppress_from_m))
-            rel = self.pts - mount_w[:, None, :]
-            dist = np.linalg.norm(rel, axis=2)
-            cosang = np.einsum("nki,ni->nk", rel, beam_w) / np.maximum(dist, 1e-9)
-            # echoes that stored points explain (inside the cone at that range)
-            explains = (self.valid & use[:, None] & (cosang > cos_explain)
-                        & (np.abs(dist - reading[:, None]) < cfg.explain_tolerance_m))
-            # carving: a point seen through is dropped unless the next reading confirms
-            # it (one dropout reads as "no echo" and must not erase the map)
-            seen_through = (self.valid & (cosang > cos_carve) & (dist > min_r + 0.05)
-                            & (dist < reading[:, None] - cfg.carve_tolerance_m))
-            drop = self.pending & ~explains
-            self.valid &= ~drop
-            self.pending = seen_through & self.valid
-            explained = explains.any(axis=1)
-            self.stamp = np.where(explains, self.clock[:, None], self.stamp)
-            # edge event: an echo lost while the beam turns was at the trailing cone edge
-            turn = wrap(az - self.prev_az[:, b])
-            lost = ((self.prev_range[:, b] < np.minimum(max_r - 1e-3,
-                                                        target_dist + cfg.beyond_target_m))
-                    & (~echo | (reading > self.prev_range[:, b] + cfg.lost_jump_m))
-                    & (np.abs(turn) > cfg.lost_turn_rad)
-                    & (self.prev_range[:, b] < self.suppress_from_m))
-            if lost.any():
-                h = az - np.sign(turn) * (half + cfg.carve_margin_rad)
-                direction = np.stack([horiz * np.cos(h), horiz * np.sin(h), beam_w[:, 2]], 1)
-                self._insert(mount_w + self.prev_range[:, b, None] * direction, lost)
-            self.prev_range[:, b] = reading
-            self.prev_az[:, b] = az
-            # a new echo: the arc across the cone
-            use &= ~explained
-            if b == 0:
-                self.fresh = use.copy()
-                self.echo = echo & (reading < target_dist + cfg.beyond_target_m)
-                self.echo_point = mount_w + reading[:, None] * beam_w
-                self.mount_w = mount_w
-                self.beam_horiz = horiz
-                self.level_echo_point = mount_w + (reading * horiz)[:, None] * np.stack(
-                    [np.cos(az), np.sin(az), np.zeros_like(az)], axis=1)
-            for ang in self.arc if use.any() else ():
-                h = az + ang
-                direction = np.stack([horiz * np.cos(h), horiz * np.sin(h), beam_w[:, 2]], 1)
-                self._insert(mount_w + reading[:, None] * direction, use)
-        self.clock += self.dt
+        settings = np.array([
+            geo["half_angle"], geo["min_range"], geo["max_range"], cfg.ttl_s,
+            cfg.keep_radius_m, cfg.merge_m, cfg.carve_margin_rad, cfg.carve_tolerance_m,
+            cfg.beyond_target_m, cfg.explain_margin_rad, cfg.explain_tolerance_m,
+            cfg.lost_jump_m, cfg.lost_turn_rad, self.dt, float(not cfg.persistent),
+            float(cfg.drop_unsupported)])
+        _memory_update(self.pts, self.stamp, self.valid, self.pending, self.group,
+                       self.next_group, self.prev_range, self.prev_az, self.clock, dec.pos,
+                       dec.rot, dec.target_w,
+                       np.ascontiguousarray(dec.ranges_m), self.suppress_from_m,
+                       np.asarray(geo["mount_b"], dtype=float),
+                       np.ascontiguousarray(geo["dirs_b"], dtype=float), self.arc, settings,
+                       self.fresh, self.echo, self.echo_point, self.mount_w, self.beam_horiz,
+                       self.level_echo_point)
 
     def forget_since(self, mask: np.ndarray, since: np.ndarray) -> None:
         """Drop the points of the robots in ``mask`` last confirmed at or after ``since``
@@ -218,12 +319,20 @@ def nearest_point(rel: np.ndarray, valid: np.ndarray, vertical_band_m: float
                   ) -> tuple[np.ndarray, np.ndarray]:
     """Index [n] and 3-D distance [n] (inf if none) of the nearest valid point whose
     height differs from the robot's by less than ``vertical_band_m``."""
-    dist = np.linalg.norm(rel, axis=2)
-    ok = valid & (np.abs(rel[..., 2]) < vertical_band_m)
-    dist = np.where(ok, dist, np.inf)
-    idx = np.argmin(dist, axis=1) if dist.shape[1] else np.zeros(dist.shape[0], int)
-    return idx, dist[np.arange(dist.shape[0]), idx] if dist.shape[1] else \
-        np.full(dist.shape[0], np.inf)
+    n = rel.shape[0]
+    idx, dist = np.zeros(n, dtype=np.int64), np.full(n, np.inf)
+    _nearest_point(rel, valid, float(vertical_band_m), idx, dist)
+    return idx, dist
+
+
+@numba.njit(cache=True)
+def _nearest_point(rel, valid, band, idx, dist):
+    for i in range(rel.shape[0]):
+        for k in range(rel.shape[1]):
+            if valid[i, k] and abs(rel[i, k, 2]) < band:
+                d = np.sqrt(rel[i, k, 0] ** 2 + rel[i, k, 1] ** 2 + rel[i, k, 2] ** 2)
+                if d < dist[i]:
+                    idx[i], dist[i] = k, d
 
 
 def tangent_deflection(course: np.ndarray, rel: np.ndarray, valid: np.ndarray, r_a: float,
@@ -232,79 +341,218 @@ def tangent_deflection(course: np.ndarray, rel: np.ndarray, valid: np.ndarray, r
     """Smallest turns (rad, >= 0) to port and to starboard that take ``course`` [n] (rad)
     out of every tangent cone of the points within ``r_s`` (Fig. 4). Iterated, because
     turning away from one point can turn into another."""
-    d_h = np.hypot(rel[..., 0], rel[..., 1])
-    ok = valid & (d_h < r_s) & (np.abs(rel[..., 2]) < vertical_band_m) & (d_h > 1e-6)
-    alpha = angle_of(rel)
-    half = np.arcsin(np.clip(r_a / np.maximum(d_h, 1e-6), 0.0, 1.0))
-    out = []
-    for side in (1.0, -1.0):
-        total = np.zeros(course.shape[0])
-        for _ in range(iterations):
-            rel_ang = wrap(alpha - (course + side * total)[:, None])
-            block = ok & (np.abs(rel_ang) < half)
-            need = np.where(block, half + side * rel_ang, 0.0).max(axis=1, initial=0.0)
-            if not (need > 1e-9).any():
-                break
-            total = total + need + np.where(need > 0, 1e-3, 0.0)
-        out.append(np.minimum(total, np.pi))
-    return out[0], out[1]
+    n = course.shape[0]
+    d_left, d_right = np.zeros(n), np.zeros(n)
+    _tangent_deflection(np.ascontiguousarray(course, dtype=float), rel, valid, float(r_a),
+                        float(r_s), float(vertical_band_m), int(iterations), d_left, d_right)
+    return d_left, d_right
+
+
+@numba.njit(cache=True)
+def _tangent_deflection(course, rel, valid, r_a, r_s, band, iterations, d_left, d_right):
+    n, cap = valid.shape
+    alpha = np.empty(cap)
+    half = np.empty(cap)
+    ok = np.zeros(cap, dtype=np.bool_)
+    for i in range(n):
+        for k in range(cap):
+            d_h = np.hypot(rel[i, k, 0], rel[i, k, 1])
+            ok[k] = valid[i, k] and d_h < r_s and abs(rel[i, k, 2]) < band and d_h > 1e-6
+            if ok[k]:
+                alpha[k] = np.arctan2(rel[i, k, 1], rel[i, k, 0])
+                half[k] = np.arcsin(min(r_a / d_h, 1.0))
+        for side in (1.0, -1.0):
+            total = 0.0
+            for _ in range(iterations):
+                need = 0.0
+                for k in range(cap):
+                    if ok[k]:
+                        rel_ang = _wrap1(alpha[k] - (course[i] + side * total))
+                        if abs(rel_ang) < half[k]:
+                            need = max(need, half[k] + side * rel_ang)
+                if need <= 1e-9:
+                    break
+                total += need + 1e-3
+            if side > 0:
+                d_left[i] = min(total, np.pi)
+            else:
+                d_right[i] = min(total, np.pi)
+
+
+def closed_sides(rel: np.ndarray, valid: np.ndarray, near_idx: np.ndarray,
+                 course: np.ndarray, own_width_m: float, passage_m: float, window_m: float,
+                 vertical_band_m: float) -> np.ndarray:
+    """[n, 2] bool: is the port (0) / starboard (1) side of the nearest point closed?
+    A side is closed when another point lies on it, laterally (across the course)
+    between ``own_width_m`` and ``passage_m`` from the nearest point and within
+    ``window_m`` of it along the course (walls, a second obstacle)."""
+    out = np.zeros((rel.shape[0], 2), dtype=bool)
+    if rel.shape[1]:
+        _closed_sides(rel, valid, near_idx, np.ascontiguousarray(course, dtype=float),
+                      float(own_width_m), float(passage_m), float(window_m),
+                      float(vertical_band_m), out)
+    return out
+
+
+@numba.njit(cache=True)
+def _closed_sides(rel, valid, near_idx, course, own, passage, window, band, out):
+    for i in range(rel.shape[0]):
+        c, s = np.cos(course[i]), np.sin(course[i])
+        nx, ny = rel[i, near_idx[i], 0], rel[i, near_idx[i], 1]
+        for k in range(rel.shape[1]):
+            if not valid[i, k] or abs(rel[i, k, 2]) >= band:
+                continue
+            ox, oy = rel[i, k, 0] - nx, rel[i, k, 1] - ny
+            lateral = -ox * s + oy * c  # + port
+            if abs(ox * c + oy * s) < window and own < abs(lateral) < passage:
+                out[i, 0 if lateral > 0 else 1] = True
 
 
 @dataclasses.dataclass(frozen=True)
 class SideConfig:
-    """How the avoidance side is chosen (angles rad, times s)."""
+    """How the avoidance side is chosen (angles rad, times s). There is no default side:
+    every choice comes from what the map and the path show."""
 
-    tie_rad: float = 1.0  # deflections closer than this count as a tie
+    tie_rad: float = 0.6  # deflections closer than this count as a tie (before a scan)
+    scanned_tie_rad: float = 0.3  # ... and after one (the scan has looked at both sides)
     switch_rad: float = 1.2  # switch the latched side if it needs this much more turn
     hold_s: float = 3.0  # keep the side this long after the last blocking point
-    default_side: float = 1.0  # +1 port (left), -1 starboard: the last tie-break
+    target_side_rad: float = 0.3  # the target lies this far to one side of the point ...
+    path_side_rad: float = 0.1  # ... or the path ahead passes this far to one side
+    # a side is closed when a point on it lies laterally between ``own_width_m`` and
+    # 2 R_a from the obstacle point (the robot keeps R_a from both), within
+    # ``gap_window_m`` along the course; nearer points are the obstacle itself
+    own_width_m: float = 0.35
+    gap_window_m: float = 1.2
+    # a sweep that sees an echo at least this far out shows room on its side; one that
+    # sees none does not (a wall nearer than the blind zone does not echo either)
+    open_echo_m: float = 0.8
+    no_room_rad: float = 0.5 * np.pi  # the extra cost of a side where the sweep saw none
+    # look around before choosing when the map does not show which side is free: yaw
+    # this far to port, then to starboard (0: never); walls echo only near normal
+    # incidence (22.5 deg cone), so seeing a wall beside the path needs about 70 deg
+    scan_rad: float = 1.4
+    scan_tolerance_rad: float = 0.15  # a sweep ends this near its heading ...
+    scan_sweep_s: float = 4.0  # ... or after this long
+
+
+SCAN_NONE, SCAN_PORT, SCAN_STARBOARD = 0, 1, 2
 
 
 class SideChooser:
     """Chooses the avoidance side per robot and latches it for the encounter.
 
-    Rule, in order: the side that needs clearly the smaller turn (``tie_rad``: a wall or a
-    second obstacle seen on one side makes that side costly - the "more room" rule; the
-    arc of possible positions of a single echo is too uncertain to decide more finely);
-    on a tie, the side towards which the path ahead bends; then ``default_side``. The
-    choice is kept while points block and for ``hold_s`` after, unless the latched side
-    becomes much more costly than the other."""
+    Rule, in order (no default side):
+
+    1. *free space*: the side that needs clearly the smaller turn (``tie_rad``); after a
+       look round (rule 2) also: a side that the map shows closed (a point on it, a wall
+       or another obstacle, leaves less than 2 R_a between it and the obstacle) is not
+       taken while the other is open, and a side where the sweep saw room (an echo at
+       ``open_echo_m`` or farther) is preferred to one where it saw nothing;
+    2. *look around*: if the map does not decide and the robot may scan (it is not looking
+       at a new echo), it holds its position and yaws ``scan_rad`` to port and then to
+       starboard, so that the beam maps what lies beside it, then applies rule 1 with the
+       smaller tie ``scanned_tie_rad``; once per encounter;
+    3. *target side*: the side of the obstacle point on which the target lies, if it lies
+       ``target_side_rad`` or more off the point's bearing, else the side on which the
+       path ahead (the observation's lookahead point) passes (``path_side_rad``);
+    4. *smaller turn*: the side that needs the smaller turn, however small the difference;
+    5. away from the bearing of the nearest point (an exact tie of 1-4).
+
+    The choice is kept while points block and for ``hold_s`` after, unless the latched
+    side becomes much more costly than the other (``switch_rad``)."""
 
     def __init__(self, config: SideConfig = SideConfig(), dt_s: float = 0.1):
         self.cfg = config
         self.dt = float(dt_s)
-        self.side = np.zeros(0)
-        self.hold = np.zeros(0)
+        self._allocate(0)
 
     def resize(self, n: int) -> None:
         if self.side.shape[0] != n:
-            self.side, self.hold = np.zeros(n), np.zeros(n)
+            self._allocate(n)
+
+    def _allocate(self, n: int) -> None:
+        self.side, self.hold = np.zeros(n), np.zeros(n)
+        self.scan_phase = np.zeros(n, dtype=np.int64)
+        self.scan_t = np.zeros(n)
+        self.scan_psi0 = np.zeros(n)
+        self.scanned = np.zeros(n, dtype=bool)
+        self.room = np.zeros((n, 2), dtype=bool)  # the scan saw room to port, starboard
 
     def reset(self, mask: np.ndarray) -> None:
         self.side[mask] = 0.0
         self.hold[mask] = 0.0
+        self.scan_phase[mask] = SCAN_NONE
+        self.scan_t[mask] = 0.0
+        self.scanned[mask] = False
 
-    def choose(self, d_left: np.ndarray, d_right: np.ndarray, course: np.ndarray,
-               path_bend: np.ndarray, rel: np.ndarray, valid: np.ndarray) -> np.ndarray:
-        """Side [n] in {-1, 0, +1}: 0 = nothing blocks and no encounter is latched.
-        ``path_bend`` [n]: signed turn of the path ahead (rad, + = to port)."""
+    @property
+    def scanning(self) -> np.ndarray:
+        return self.scan_phase != SCAN_NONE
+
+    def scan_heading(self) -> np.ndarray:
+        """Heading (rad) each scanning robot turns to."""
+        a = self.cfg.scan_rad
+        return wrap(self.scan_psi0 + np.where(self.scan_phase == SCAN_PORT, a, -a))
+
+    def choose(self, d_left: np.ndarray, d_right: np.ndarray, closed: np.ndarray,
+               path_side: np.ndarray, away_side: np.ndarray, psi: np.ndarray,
+               may_scan: np.ndarray, wait: np.ndarray, far_echo: np.ndarray) -> np.ndarray:
+        """Side [n] in {-1, 0, +1} (+1 port): 0 = nothing blocks, no encounter is latched,
+        or the robot is still looking round. ``closed`` [n, 2]: port, starboard closed
+        (:func:`closed_sides`); ``path_side`` [n] in {-1, 0, +1}: rule 3's side (0: the
+        path does not say); ``away_side``: rule 5's; ``psi``: the headings; ``may_scan``:
+        robots that may start a scan now; ``wait``: robots that may not, but hold their
+        heading anyway (looking at a new echo) and choose later; the others choose now;
+        ``far_echo``: the reading is an echo at ``open_echo_m`` or farther (room)."""
         cfg = self.cfg
         blocking = (d_left > 0) | (d_right > 0)
-        # fresh choice
-        diff = d_right - d_left  # > 0: port is cheaper
-        fresh = np.where(np.abs(diff) > cfg.tie_rad, np.sign(diff),
-                         np.where(np.abs(path_bend) > 0.05, np.sign(path_bend),
-                                  cfg.default_side))
-        new = blocking & (self.side == 0)
+        # a sweep ends at its heading or on time; the scan ends after the starboard sweep
+        self.scan_t += self.dt
+        scanning = self.scanning
+        # room: the sweep saw a far echo once the beam had turned well to its side
+        turned = wrap(psi - self.scan_psi0) / (0.6 * cfg.scan_rad if cfg.scan_rad else 1.0)
+        for k, (phase, sign) in enumerate(((SCAN_PORT, 1.0), (SCAN_STARBOARD, -1.0))):
+            self.room[:, k] |= (self.scan_phase == phase) & (sign * turned > 1.0) & far_echo
+        reached = np.abs(wrap(psi - self.scan_heading())) < cfg.scan_tolerance_rad
+        swept = scanning & (reached | (self.scan_t >= cfg.scan_sweep_s))
+        self.scan_phase = np.where(swept, self.scan_phase + 1, self.scan_phase)
+        self.scan_t = np.where(swept, 0.0, self.scan_t)
+        done = swept & (self.scan_phase > SCAN_STARBOARD)
+        self.scan_phase = np.where(done | (scanning & ~blocking), SCAN_NONE, self.scan_phase)
+        self.scanned |= done
+        # > 0: port is cheaper; after a scan (which carves one echo's arc of possible
+        # positions down to the obstacle) a closed side costs a full turn more, one where
+        # the sweep saw no room half a turn
+        closed = closed & self.scanned[:, None]
+        no_room = self.scanned[:, None] & ~self.room
+        cost = closed * np.pi + no_room * cfg.no_room_rad
+        diff = (d_right + cost[:, 1]) - (d_left + cost[:, 0])
+        # a fresh choice, or a scan first
+        undecided = blocking & (self.side == 0) & ~self.scanning
+        tie = np.where(self.scanned, cfg.scanned_tie_rad, cfg.tie_rad)
+        clear = np.abs(diff) > tie
+        scan = undecided & ~clear & ~self.scanned & (cfg.scan_rad > 0) & (may_scan | wait)
+        start = scan & may_scan
+        self.scan_phase = np.where(start, SCAN_PORT, self.scan_phase)
+        self.scan_t = np.where(start, 0.0, self.scan_t)
+        self.scan_psi0 = np.where(start, psi, self.scan_psi0)
+        self.room[start] = False
+        fresh = np.where(clear, np.sign(diff),
+                         np.where(path_side != 0, path_side,
+                                  np.where(diff != 0, np.sign(diff), away_side)))
+        new = undecided & ~scan
         self.side = np.where(new, fresh, self.side)
         # switch when the latched side has become much worse
         cost_latched = np.where(self.side > 0, d_left, d_right)
         cost_other = np.where(self.side > 0, d_right, d_left)
         switch = blocking & (self.side != 0) & (cost_latched > cost_other + cfg.switch_rad)
         self.side = np.where(switch, -self.side, self.side)
-        # release after the hold time
-        self.hold = np.where(blocking, cfg.hold_s, self.hold - self.dt)
-        self.side = np.where(self.hold <= 0, 0.0, self.side)
+        # release after the hold time; the next encounter may look round again
+        self.hold = np.where(blocking | self.scanning, cfg.hold_s, self.hold - self.dt)
+        released = self.hold <= 0
+        self.side = np.where(released, 0.0, self.side)
+        self.scanned &= ~released
         return self.side.copy()
 
 
@@ -345,7 +593,7 @@ class EncounterConfig:
     parked_mps: float = 0.004  # two windows with |residual| below this: it has stopped
     # after a mover has passed, cross its lane without stopping to look at new echoes
     # until this far past the point where it was seen (or for at most hurry_s)
-    lane_pass_m: float = 0.6
+    lane_pass_m: float = 1.2
     level_look: bool = True  # hold the depth while looking (else keep the path's climb)
     hurry_s: float = 15.0
 
@@ -392,12 +640,13 @@ class Encounter:
         self.watch_dir[:, 0] = 1.0
         self.hurry = np.zeros(n, dtype=bool)
         self.t_hurry = np.zeros(n)
+        self.rate = np.zeros(n)
 
     def reset(self, mask: np.ndarray) -> None:
         self.mode[mask] = CRUISE
         self.still_before[mask] = False
         self.hurry[mask] = False
-        for arr in (self.t_mode, self.t_yield, self.sums, self.no_echo, self.since):
+        for arr in (self.t_mode, self.t_yield, self.sums, self.no_echo, self.since, self.rate):
             arr[mask] = 0.0
         self.r_last[mask] = np.inf
 
@@ -457,6 +706,9 @@ class Encounter:
                               | (echo & (reading < cfg.near_m)))
         res = self.residual_rate()
         moving = done & enough & ((res < -cfg.approach_mps) | (res > cfg.recede_mps))
+        # the obstacle's own speed along the line of sight (+ receding): eq. (34)'s
+        # u_MO cos(beta - theta_OB), refreshed by every window while it is let pass
+        self.rate = np.where(moving, res, self.rate)
         self.mode = np.where(moving, YIELD, np.where(done, CRUISE, self.mode))
         self.t_mode = np.where(done, 0.0, self.t_mode)
         self.sums[done] = 0.0
@@ -465,7 +717,9 @@ class Encounter:
         # yield -> cruise when a window shows the mover stopped (a linear mover parks at
         # its end point): from then on it is an ordinary static obstacle
         window = (self.mode == YIELD) & (self.t_mode >= cfg.look_s) & enough
-        still = window & (np.abs(self.residual_rate()) < cfg.parked_mps)
+        window_rate = self.residual_rate()
+        self.rate = np.where(window, window_rate, self.rate)
+        still = window & (np.abs(window_rate) < cfg.parked_mps)
         stopped = still & self.still_before
         self.still_before = np.where(window, still, self.still_before)
         self.mode = np.where(stopped, CRUISE, self.mode)

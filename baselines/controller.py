@@ -44,6 +44,7 @@ from baselines.avoidance import (
     SideChooser,
     SideConfig,
     SonarMemory,
+    closed_sides,
     nearest_point,
     tangent_deflection,
 )
@@ -88,9 +89,12 @@ class AvoidanceConfig:
     encounter: EncounterConfig = EncounterConfig()
     watch_moving: bool = True  # look at new obstacles and let moving ones pass
     react: bool = True  # turn away from sensed obstacles (False: the map planner's job)
-    creep_speed_mps: float = 0.06  # speed while a moving obstacle is let pass
     look_speed_mps: float = 0.08  # speed while a new obstacle is watched
-    hold_range_m: float = 0.8  # ... falling to zero as the watched echo comes this near
+    # the moving-obstacle law (eqs. 31-35, ``creep_speed``): the range R_o to hold from a
+    # mover, its u_dMO and the bound of the resulting speed
+    hold_range_m: float = 0.6
+    mover_speed_mps: float = 0.06
+    creep_speed_mps: float = 0.06
     # look up at static obstacles and climb over low ones (baselines.vertical); None: never
     vertical: VerticalConfig | None = None
     # hull centre depth every guided controller keeps below the surface (hull 0.27 m)
@@ -110,6 +114,7 @@ class GuidedController(Policy):
         self.params = params
         self.plane = PlaneModel.from_params(params)
         self.dt = float(dt_s)
+        self.sensor = sensor
         self.geometry = sensor_geometry(sensor)
         self.memory = SonarMemory(self.geometry, avoidance.memory, dt_s)
         self.sides = SideChooser(avoidance.side, dt_s)
@@ -287,16 +292,16 @@ class GuidedController(Policy):
 
         Returns ``course`` (the desired horizontal course, rad), ``side`` (-1/0/+1, 0 =
         no encounter), ``deflection`` (signed turn to clear every safety circle, rad),
-        ``rel``/``valid`` (the memory relative to the robot), ``d_left``/``d_right`` and
-        ``nearest_idx``/``nearest_m`` (the nearest point within the vertical band)."""
+        ``rel``/``valid`` (the memory relative to the robot), ``d_left``/``d_right``,
+        ``nearest_idx``/``nearest_m`` (the nearest point within the vertical band),
+        ``mode`` (the encounter mode), and ``creep``/``creep_speed``/``watch_dir``: robots
+        that hold a heading (looking at a new echo, letting a mover pass, looking round
+        before choosing a side, probing upwards) and the speed and direction they hold."""
         av = self.avoidance
         course = angle_of(direction)
         rel, valid = self.memory.relative(dec)
         d_left, d_right = tangent_deflection(course, rel, valid & av.react, av.r_a_m,
                                              av.r_s_m, av.vertical_band_m)
-        bend = np.where(ahead["corner"], np.sign(np.cross(ahead["t"], ahead["t2"])[:, 2])
-                        * ahead["turn"], 0.0)
-        side = self.sides.choose(d_left, d_right, course, bend, rel, valid)
         before = self.encounter.mode.copy()
         if self.avoidance.watch_moving:
             mode = self.encounter.update(self.memory, dec, direction, dec.ranges_m[:, 0])
@@ -304,30 +309,76 @@ class GuidedController(Policy):
             mode = np.zeros(dec.n, dtype=int)  # always cruise
         # a mover that has passed ends the encounter: the side is chosen afresh
         self.sides.reset((mode == CLEAR) & (before != CLEAR))
-        yielding = mode == YIELD
-        holding = yielding | (mode == LOOK)
-        watch_dir = self.encounter.watch_dir
         nearest_idx, nearest_m = nearest_point(rel, valid, av.vertical_band_m)
+        near_rel = rel[np.arange(dec.n), nearest_idx] if rel.shape[1] else np.zeros((dec.n, 3))
+        sc = self.sides.cfg
+        closed = closed_sides(rel, valid & av.react, nearest_idx, course, sc.own_width_m,
+                              2.0 * av.r_a_m, sc.gap_window_m, av.vertical_band_m)
+        # never scan in a mover's lane; a look ends first
+        side = self.sides.choose(d_left, d_right, closed,
+                                 self._path_side(near_rel, dec),
+                                 self._away_side(direction, near_rel, dec.ranges_m[:, 0]),
+                                 dec.psi, (mode == CRUISE) & ~self.encounter.hurry,
+                                 (mode == LOOK) | (mode == YIELD),
+                                 (dec.ranges_m[:, 0] >= sc.open_echo_m)
+                                 & (dec.ranges_m[:, 0] < self.geometry["max_range"] - 1e-3))
+        scanning = self.sides.scanning
+        holding = (mode == YIELD) | (mode == LOOK) | scanning
+        scan_psi = self.sides.scan_heading()
+        scan_dir = np.stack([np.cos(scan_psi), np.sin(scan_psi), np.zeros(dec.n)], axis=1)
+        watch_dir = np.where(scanning[:, None], scan_dir, self.encounter.watch_dir)
         if self.vertical is not None:
             vmode = self.vertical.update(dec, self.memory, direction, mode == CRUISE,
                                          nearest_m, av.r_s_m)
-            probing = (vmode == PROBE) | (vmode == CHECK)
+            probing = ((vmode == PROBE) | (vmode == CHECK)) & ~scanning
             holding = holding | probing
             watch_dir = np.where(probing[:, None], self.vertical.probe_direction(), watch_dir)
         deflection = np.where(holding | (mode == CLEAR), 0.0,
                               np.where(side > 0, d_left, np.where(side < 0, -d_right, 0.0)))
+        creep = holding | (mode == CLEAR)
         return {"course": course, "side": side, "deflection": deflection, "rel": rel,
                 "valid": valid, "d_left": d_left, "d_right": d_right, "mode": mode,
-                "nearest_idx": nearest_idx, "nearest_m": nearest_m,
-                "creep": holding | (mode == CLEAR),
-                "creep_speed": self.creep_speed(dec, mode),
-                "watch_dir": np.where((holding | (mode == CLEAR))[:, None], watch_dir,
-                                      direction)}
+                "nearest_idx": nearest_idx, "nearest_m": nearest_m, "creep": creep,
+                "creep_speed": np.where(scanning, 0.0, self.creep_speed(dec, mode)),
+                "watch_dir": np.where(creep[:, None], watch_dir, direction)}
+
+    def _path_side(self, near_rel: np.ndarray, dec: Decoded) -> np.ndarray:
+        """Side rule 3 (+1 port, -1 starboard, 0 none): the side of the nearest point on
+        which the target lies (if ``target_side_rad`` or more off its bearing), else the
+        side on which the path ahead (the lookahead point) passes (``path_side_rad``)."""
+        cfg = self.sides.cfg
+
+        def side_of(vec: np.ndarray, threshold: float) -> np.ndarray:
+            cross = near_rel[:, 0] * vec[:, 1] - near_rel[:, 1] * vec[:, 0]
+            dot = near_rel[:, 0] * vec[:, 0] + near_rel[:, 1] * vec[:, 1]
+            angle = np.arctan2(cross, dot)
+            return np.where(np.abs(angle) >= threshold, np.sign(angle), 0.0)
+
+        target = side_of(dec.target_w, cfg.target_side_rad)
+        return np.where(target != 0, target, side_of(dec.look_w, cfg.path_side_rad))
+
+    def _away_side(self, direction: np.ndarray, near_rel: np.ndarray,
+                   reading_m: np.ndarray) -> np.ndarray:
+        """Side rule 5: away from the nearest point's side of the course; an exact tie
+        (a point dead ahead on a noise-free run) is broken by the sensor's noise, the
+        parity of the quantised reading, a fair coin that no layout can lean on."""
+        cross = direction[:, 0] * near_rel[:, 1] - direction[:, 1] * near_rel[:, 0]
+        quantum = max(self.sensor.resolution_m, 1e-4)
+        coin = np.where(np.round(reading_m / quantum) % 2 == 0, 1.0, -1.0)
+        return np.where(cross != 0, -np.sign(cross), coin)
 
     def creep_speed(self, dec: Decoded, mode: np.ndarray) -> np.ndarray:
-        """Speed (m/s) while letting a moving obstacle pass: ``creep_speed_mps``, tapering
-        to a stop as the watched echo comes within ``hold_range_m``."""
+        """Speed (m/s, negative: backing off) while holding the heading: the look speed
+        while a new echo is watched; while a mover is let pass, the moving-obstacle law
+        of eqs. (31)-(35) along the line of sight: the range D to the watched echo is to
+        converge to ``hold_range_m`` (= R_o) at the rate of eq. (35),
+        dD/dt = -(u_dMO / D) (D - R_o), so the robot's own speed along the line of sight
+        is the obstacle's (``Encounter.rate``, eq. 34's u_MO cos(beta - theta_OB)) plus
+        (u_dMO / D) (D - R_o), within [-``creep_speed_mps``, ``creep_speed_mps``]."""
         av = self.avoidance
         watched = np.where(mode == YIELD, self.encounter.r_last, np.inf)
-        creep = av.creep_speed_mps * np.clip(watched - av.hold_range_m, 0.0, 1.0)
+        dist = np.minimum(watched, self.geometry["max_range"])
+        law = self.encounter.rate + av.mover_speed_mps / dist * (dist - av.hold_range_m)
+        creep = np.where(mode == YIELD, np.clip(law, -av.creep_speed_mps, av.creep_speed_mps),
+                         av.creep_speed_mps)  # CLEAR: the mover has left the beam
         return np.where(mode == LOOK, av.look_speed_mps, creep)

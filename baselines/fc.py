@@ -30,6 +30,7 @@ import dataclasses
 
 import numpy as np
 
+from baselines.avoidance import SideConfig
 from baselines.base import register_policy
 from baselines.common import Decoded, angle_of, elevation_of, unit, wrap
 from baselines.controller import AvoidanceConfig, GuidanceConfig, GuidedController
@@ -83,7 +84,10 @@ class FCConfig:
     max_pitch_rad: float = float(np.radians(25.0))
     surface_climb_gain: float = 5.0
     guidance: GuidanceConfig = GuidanceConfig(aim_distance_m=0.6)
-    avoidance: AvoidanceConfig = AvoidanceConfig(watch_moving=False)
+    # the fuzzy heading PD turns slowly: the look round gets 8 s per sweep (tuned on the
+    # dev set with tie_rad, eval/tune_baselines.py)
+    avoidance: AvoidanceConfig = AvoidanceConfig(
+        watch_moving=False, side=SideConfig(tie_rad=1.0, scan_sweep_s=8.0))
 
 
 class FCPolicy(GuidedController):
@@ -162,14 +166,20 @@ class FCPolicy(GuidedController):
         k = np.argmin(d_h, axis=1)
         rows = np.arange(dec.n)
         d_near = d_h[rows, k]
-        bearing = wrap(angle_of(rel[rows, k]) - dec.psi)
-        side = np.where(block["side"] != 0, block["side"], self.sides.cfg.default_side)
+        # the bearing is taken from the path direction, the frame of the output dpsi (from
+        # the heading, a point already turned away from would read "Clear" while the path
+        # still runs into it)
+        bearing = wrap(angle_of(rel[rows, k]) - chi_path)
+        # no side latched yet (the point is near but not blocking): turn away from it
+        side = np.where(block["side"] != 0, block["side"],
+                        self._away_side(path_dir, rel[rows, k], dec.ranges_m[:, 0]))
         x = side * bearing  # > 0: the obstacle is on the side we want to pass it by
         d_in = np.minimum(d_near, 10.0)
         dpsi = self.guide.evaluate(ey=e_y, d=d_in, x=x)
         obstacle = d_near < cfg.far_m
         dpsi = np.where(obstacle, side * dpsi, dpsi)
-        psi_d = chi_path + dpsi
+        # a held heading (looking round before choosing a side) overrides the course
+        psi_d = np.where(block["creep"], angle_of(block["watch_dir"]), chi_path + dpsi)
         yaw = self.heading_pd.evaluate(error=wrap(psi_d - dec.psi), rate=dec.omega_b[:, 2])
         # pitch: path slope + fuzzy depth correction, fuzzy PD
         theta_path = -elevation_of(path_dir)
@@ -182,6 +192,7 @@ class FCPolicy(GuidedController):
         # speed
         factor = self.speed.evaluate(d=d_in)
         speed = cfg.cruise_speed_mps * factor * np.clip(np.cos(wrap(psi_d - dec.psi)), 0.3, 1.0)
+        speed = np.where(block["creep"], block["creep_speed"], speed)
         surge = self.u_ff * speed / cfg.cruise_speed_mps + cfg.surge_kp * (speed - dec.vel_b[:, 0])
         return mix_commands(surge, yaw, pitch)
 

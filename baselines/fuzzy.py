@@ -3,7 +3,7 @@
 Why not a fuzzy library: scikit-fuzzy evaluates one crisp input vector per call through
 Python objects (about a millisecond per system and robot); the baselines run hundreds of
 robots per step, so the few rule bases of the FC controller are evaluated here for the
-whole batch at once. The method is the textbook one:
+whole batch in one numba loop, skipping the rules that do not fire. The method is the textbook one:
 
 - memberships: triangles and shoulders (trapezoids open to one side) on each input;
 - rule strength: the minimum of the antecedent memberships (AND);
@@ -11,7 +11,7 @@ whole batch at once. The method is the textbook one:
 - aggregation: the maximum over the rules;
 - defuzzification: the centroid of the aggregated set on a discretised output universe.
 
-Shapes: inputs [n], rule strengths [n, R], aggregated sets [n, G].
+Shapes: inputs [n]; per robot, rule strengths [R] and the aggregated set [G].
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 
+import numba
 import numpy as np
 
 
@@ -83,18 +84,54 @@ class MamdaniSystem:
         # output set of each rule on the grid [R, G]
         self.rule_sets = np.stack([self.output[o](self.grid) for _, o in self.rule_index])
         self.rule_terms = np.array([idx for idx, _ in self.rule_index])  # [R, n_inputs]
+        # the input terms packed for the kernel: [n_inputs, max_terms, (a, b, c)]
+        width = max(len(v) for v in inputs.values())
+        self.term_params = np.full((len(self.input_names), width, 3), np.nan)
+        for j, name in enumerate(self.input_names):
+            for t, term in enumerate(inputs[name]):
+                self.term_params[j, t] = (term.a, term.b, term.c)
 
     def evaluate(self, **crisp: np.ndarray) -> np.ndarray:
         """Crisp output [n] for the inputs given as keyword arrays [n]."""
-        memberships = []
-        for name in self.input_names:
-            x = np.asarray(crisp[name], dtype=float)
-            memberships.append(np.stack([t(x) for t in self.inputs[name]], axis=1))  # [n, T]
-        strength = None
-        for j, mu in enumerate(memberships):
-            m = mu[:, self.rule_terms[:, j]]  # [n, R]
-            strength = m if strength is None else np.minimum(strength, m)
-        agg = np.max(np.minimum(strength[:, :, None], self.rule_sets[None]), axis=1)  # [n, G]
-        mass = agg.sum(axis=1)
-        return np.where(mass > 1e-9, (agg * self.grid).sum(axis=1) / np.maximum(mass, 1e-9),
-                        0.0)
+        x = np.stack([np.asarray(crisp[name], dtype=float) for name in self.input_names],
+                     axis=1)
+        out = np.empty(x.shape[0])
+        _mamdani(x, self.term_params, self.rule_terms, self.rule_sets, self.grid, out)
+        return out
+
+
+@numba.njit(cache=True, inline="always")
+def _membership(x: float, a: float, b: float, c: float) -> float:
+    """:class:`Term` at x (a triangle, or a shoulder where a or c is infinite)."""
+    if x <= b:
+        return 1.0 if np.isinf(a) else min(max((x - a) / (b - a), 0.0), 1.0)
+    return 1.0 if np.isinf(c) else min(max((c - x) / (c - b), 0.0), 1.0)
+
+
+@numba.njit(cache=True)
+def _mamdani(x, terms, rule_terms, rule_sets, grid, out):
+    """min AND, min implication, max aggregation, centroid; rules of zero strength (most
+    of them: each input is in at most two terms) are skipped."""
+    n_in, width = terms.shape[0], terms.shape[1]
+    mu = np.zeros((n_in, width))
+    agg = np.zeros(grid.shape[0])
+    for i in range(x.shape[0]):
+        for j in range(n_in):
+            for t in range(width):
+                if not np.isnan(terms[j, t, 1]):
+                    mu[j, t] = _membership(x[i, j], terms[j, t, 0], terms[j, t, 1],
+                                           terms[j, t, 2])
+        agg[:] = 0.0
+        for r in range(rule_terms.shape[0]):
+            strength = 1.0
+            for j in range(n_in):
+                strength = min(strength, mu[j, rule_terms[r, j]])
+            if strength <= 0.0:
+                continue
+            for g in range(grid.shape[0]):
+                agg[g] = max(agg[g], min(strength, rule_sets[r, g]))
+        mass, moment = 0.0, 0.0
+        for g in range(grid.shape[0]):
+            mass += agg[g]
+            moment += agg[g] * grid[g]
+        out[i] = moment / mass if mass > 1e-9 else 0.0

@@ -25,8 +25,9 @@ import dataclasses
 
 import numpy as np
 
+from baselines.avoidance import SideConfig
 from baselines.base import register_policy
-from baselines.common import Decoded, elevation_of, wrap
+from baselines.common import Decoded, angle_of, elevation_of, wrap
 from baselines.controller import AvoidanceConfig, GuidanceConfig, GuidedController
 from baselines.guidance import mix_commands, surface_guard
 from sur_gym.parameters import DEFAULT_PARAMS, SURParams
@@ -60,7 +61,9 @@ class PIDConfig:
     surface_climb_gain: float = 5.0
     guidance: GuidanceConfig = GuidanceConfig(ilos_gain=0.25, aim_distance_m=0.6,
                                               max_approach_rad=0.35)
-    avoidance: AvoidanceConfig = AvoidanceConfig(watch_moving=False)
+    # r_a_m and tie_rad tuned on the dev set (eval/tune_baselines.py)
+    avoidance: AvoidanceConfig = AvoidanceConfig(watch_moving=False, r_a_m=0.5,
+                                                 side=SideConfig(tie_rad=1.0))
 
 
 class PIDPolicy(GuidedController):
@@ -94,7 +97,9 @@ class PIDPolicy(GuidedController):
         ahead = self.path_ahead(dec)
         direction = self.los(dec, ahead)
         block = self.blocking(dec, direction, ahead)
-        psi_d = block["course"] + block["deflection"]
+        # a held heading (looking round before choosing a side) overrides the course
+        psi_d = np.where(block["creep"], angle_of(block["watch_dir"]),
+                         block["course"] + block["deflection"])
         theta_path = -elevation_of(direction)
         return psi_d, theta_path, block
 
@@ -122,7 +127,8 @@ class PIDPolicy(GuidedController):
         near = np.clip((self._nearest(block) - av.r_a_m) / (av.r_s_m - av.r_a_m), 0.0, 1.0)
         speed *= np.where(block["side"] != 0, 0.5 + 0.5 * near, 1.0)
         speed *= np.clip(np.cos(e_psi), 0.3, 1.0)
-        speed = np.maximum(speed, cfg.min_speed_mps)
+        speed = np.where(block["creep"], block["creep_speed"],
+                         np.maximum(speed, cfg.min_speed_mps))
         e_u = speed - dec.vel_b[:, 0]
         surge = self.u_ff * speed / cfg.cruise_speed_mps + g.surge_kp * e_u \
             + self._integrate(3, e_u, g.surge_ki)

@@ -39,7 +39,7 @@ import dataclasses
 
 import numpy as np
 
-from baselines.avoidance import apf_repulsion
+from baselines.avoidance import MemoryConfig, SideConfig, apf_repulsion
 from baselines.base import register_policy
 from baselines.common import Decoded, unit, wrap
 from baselines.controller import AvoidanceConfig, GuidanceConfig, GuidedController
@@ -108,8 +108,13 @@ class SMCAPFConfig:
     drift_compensation: float = 1.0  # 0..1: share of the estimated disturbance compensated
     fillet_feedforward: float = 1.0  # 0..1: centripetal feedforward on corner fillets
     max_pitch_rad: float = float(np.radians(25.0))
-    apf_gain: float = 0.005  # gamma of eq. (37), m^4 (guidance vector units)
-    apf_max: float = 1.0  # bound of the repulsion vector
+    # eq. (37)'s gamma (m^5/s^2: the repulsion is an acceleration) and its bound; 0.005
+    # (tuned on the dev set) gives 0.27 m/s^2 at R_a = 0.45 m and 1.0 m/s^2 at 0.34 m
+    apf_gain: float = 0.005
+    apf_max_accel_mps2: float = 1.0
+    hold_depth_band_m: float = 0.08  # a held heading corrects a depth error beyond this
+    hold_depth_gain: float = 2.0  # 1/m: climb share of the held direction per m of error
+    hold_depth_speed_mps: float = 0.04  # ... creeping at least this fast
     surface_climb_gain: float = 5.0  # 1/m: climb share allowed per m of depth margin
     guidance: GuidanceConfig = GuidanceConfig()
     avoidance: AvoidanceConfig = AvoidanceConfig(vertical=VerticalConfig())
@@ -129,6 +134,7 @@ class SMCAPFPolicy(GuidedController):
                                           config.reference_rate_radps)
         self.theta_ref = AngleCommandFilter(config.reference_omega_radps, dt_s,
                                             config.reference_rate_radps)
+        self.shares_sum = np.zeros(2)  # APF, guidance: see avoidance_shares
 
     def _resize_state(self, n: int) -> None:
         self.psi_ref.resize(n)
@@ -138,53 +144,76 @@ class SMCAPFPolicy(GuidedController):
         self.psi_ref.reset(mask, dec.psi)
         self.theta_ref.reset(mask, dec.theta)
 
-    def guidance_direction(self, dec: Decoded) -> tuple[np.ndarray, dict, dict]:
-        """Desired world direction [n, 3] (LOS + tangent rule + eq. 37), the avoidance
-        diagnostics and the decoded path ahead."""
-        cfg, av = self.cfg, self.avoidance
+    def guidance_direction(self, dec: Decoded) -> tuple[np.ndarray, np.ndarray, dict, dict]:
+        """Desired world directions [n, 3]: with the Fig. 4 tangent rule and the climb over
+        a low obstacle, and the LOS direction alone; the avoidance diagnostics and the
+        decoded path ahead."""
+        cfg = self.cfg
         ahead = self.path_ahead(dec)
-        direction = self.los(dec, ahead)
-        block = self.blocking(dec, direction, ahead)
+        los = self.los(dec, ahead)
+        block = self.blocking(dec, los, ahead)
         course = block["course"] + block["deflection"]
-        horiz = np.hypot(direction[:, 0], direction[:, 1])
-        direction = np.stack([horiz * np.cos(course), horiz * np.sin(course),
-                              direction[:, 2]], axis=1)
-        dist = block["nearest_m"]
-        rel_near = block["rel"][np.arange(dec.n), block["nearest_idx"]]
-        active = (block["side"] != 0) & ~block["creep"]
-        rep = apf_repulsion(rel_near, dist, cfg.apf_gain, av.r_s_m, cfg.apf_max)
-        direction = unit(direction + np.where(active[:, None], rep, 0.0))
+        horiz = np.hypot(los[:, 0], los[:, 1])
+        direction = np.stack([horiz * np.cos(course), horiz * np.sin(course), los[:, 2]],
+                             axis=1)
         block["climb_speed"] = np.ones(dec.n)
         if self.vertical is not None:  # over a low obstacle: climb to its clearance height
             direction, block["climb_speed"] = self.vertical.climb(unit(direction), dec)
         direction = surface_guard(direction, dec.depth, self.avoidance.min_depth_m,
                                   cfg.surface_climb_gain)
-        return unit(direction), block, ahead
+        return unit(direction), los, block, ahead
+
+    def hold_direction(self, dec: Decoded, block: dict) -> np.ndarray:
+        """The held heading (a look, a mover let pass, a scan) with the depth kept: a
+        level hold pitches to correct a depth error beyond ``hold_depth_band_m`` (else
+        the current and w_e drift it, e.g. into the surface, during a long wait)."""
+        cfg = self.cfg
+        watch = block["watch_dir"].copy()
+        e_z = dec.cross_w[:, 2]  # the path's height above the robot
+        level = np.abs(watch[:, 2]) < 1e-9
+        correct = level & (np.abs(e_z) > cfg.hold_depth_band_m)
+        watch[:, 2] = np.where(correct, np.clip(cfg.hold_depth_gain * e_z, -0.5, 0.5),
+                               watch[:, 2])
+        return surface_guard(unit(watch), dec.depth, self.avoidance.min_depth_m,
+                             cfg.surface_climb_gain)
 
     def _act(self, dec: Decoded) -> np.ndarray:
         cfg = self.cfg
-        direction, block, ahead = self.guidance_direction(dec)
+        direction, los, block, ahead = self.guidance_direction(dec)
         # desired velocity (LOS speed u_d along beta_d) -> required thrust vector
         av, g = self.avoidance, self.guidance
-        speed = corner_speed(ahead, cfg.cruise_speed_mps, g.fillet_radius_m,
-                             cfg.corner_rate_radps, cfg.min_speed_mps)
+        cruise = corner_speed(ahead, cfg.cruise_speed_mps, g.fillet_radius_m,
+                              cfg.corner_rate_radps, cfg.min_speed_mps)
         near = np.clip((block["nearest_m"] - av.r_a_m) / (av.r_s_m - av.r_a_m), 0.0, 1.0)
-        speed *= np.where(block["side"] != 0, 0.5 + 0.5 * near, 1.0) * block["climb_speed"]
-        speed = np.where(block["creep"], block["creep_speed"], speed)
+        speed = cruise * np.where(block["side"] != 0, 0.5 + 0.5 * near, 1.0) \
+            * block["climb_speed"]
+        hold = block["creep"]
+        hold_dir = self.hold_direction(dec, block)
+        # a held heading that must correct the depth creeps at least this fast
+        creep = np.where(np.abs(hold_dir[:, 2]) > 1e-9,
+                         np.maximum(block["creep_speed"], cfg.hold_depth_speed_mps),
+                         block["creep_speed"])
+        v_des = np.where(hold[:, None], creep[:, None] * hold_dir, speed[:, None] * direction)
         a_dist = self.disturbance_accel(dec)
         pm = self.plane
         v = dec.vel_w
         v_norm = np.linalg.norm(v, axis=1, keepdims=True)
-        v_des = speed[:, None] * direction
         acc_ff = cfg.fillet_feedforward * fillet_acceleration(ahead, speed, g.fillet_radius_m)
-        force = (pm.m11 * (cfg.velocity_gain * (v_des - v) + acc_ff
-                           - cfg.drift_compensation * a_dist)
+        # eq. (38): the repulsion of eq. (37) from the nearest point is a term of the
+        # control input, an acceleration beside the velocity loop's
+        rel_near = block["rel"][np.arange(dec.n), block["nearest_idx"]] \
+            if block["rel"].shape[1] else np.zeros((dec.n, 3))
+        a_rep = apf_repulsion(rel_near, block["nearest_m"], cfg.apf_gain, av.r_s_m,
+                              cfg.apf_max_accel_mps2)
+        a_guide = cfg.velocity_gain * (v_des - v)
+        force = (pm.m11 * (a_guide + acc_ff - cfg.drift_compensation * a_dist + a_rep)
                  + (pm.x_u + pm.x_uu * v_norm) * v)
+        self._record_shares(a_rep, cfg.velocity_gain * (v_des - cruise[:, None] * los))
         # the surge axis along +-force, whichever is nearer the desired direction (a
         # braking force is produced by reversed propellers, not by turning round)
         ahead_sign = np.where(np.einsum("ni,ni->n", force, direction) < 0, -1.0, 1.0)
         # while looking at a new obstacle or letting a mover pass, the heading is held
-        aim = np.where(block["creep"][:, None], block["watch_dir"], force * ahead_sign[:, None])
+        aim = np.where(hold[:, None], hold_dir, force * ahead_sign[:, None])
         psi_d, theta_d = course_to_attitude(aim, cfg.max_pitch_rad)
         psi_f, psi_fd, psi_fdd = self.psi_ref.step(psi_d)
         th_f, th_fd, th_fdd = self.theta_ref.step(theta_d)
@@ -204,5 +233,39 @@ class SMCAPFPolicy(GuidedController):
         surge = thrust / pm.max_surge_n
         return mix_commands(surge, yaw, pitch)
 
+    def _record_shares(self, a_rep: np.ndarray, a_avoid: np.ndarray) -> None:
+        """Accumulate |a_rep| (the APF's acceleration) and |a_avoid| (the velocity loop's
+        acceleration from the avoidance's change of the desired velocity: the tangent
+        rule, the moving-obstacle law and the other holds, climbs) over robots and steps,
+        for :meth:`avoidance_shares`."""
+        self.shares_sum += [np.linalg.norm(a_rep, axis=1).sum(),
+                            np.linalg.norm(a_avoid, axis=1).sum()]
+
+    def avoidance_shares(self) -> dict[str, float]:
+        """The shares of the avoidance in the acceleration it asks for, summed over every
+        robot and step since the policy was made: eq. (37)'s repulsion (``apf``) and the
+        change of the desired velocity (``guidance``)."""
+        total = max(float(self.shares_sum.sum()), 1e-12)
+        return {"apf": float(self.shares_sum[0] / total),
+                "guidance": float(self.shares_sum[1] / total)}
+
+
+#: The paper's method alone (``smc-apf-paper``): the switches of our additions off - no
+#: sonar map (the obstacle is what the current reading shows), no look round before
+#: choosing a side, no vertical probe-and-climb. docs/baselines.md lists what remains.
+PAPER_ONLY = SMCAPFConfig(avoidance=AvoidanceConfig(
+    memory=MemoryConfig(persistent=False), side=SideConfig(scan_rad=0.0), vertical=None))
+
+
+class SMCAPFPaperPolicy(SMCAPFPolicy):
+    """SMC-APF with the paper's equations alone (see :data:`PAPER_ONLY`)."""
+
+    name = "smc-apf-paper"
+
+    def __init__(self, config: SMCAPFConfig = PAPER_ONLY, sensor: SensorConfig | None = None,
+                 params: SURParams = DEFAULT_PARAMS, dt_s: float = 0.1):
+        super().__init__(config, sensor, params, dt_s)
+
 
 register_policy("smc-apf", SMCAPFPolicy)
+register_policy("smc-apf-paper", SMCAPFPaperPolicy)

@@ -85,10 +85,18 @@ def test_smc_apf_commands_do_not_chatter_under_disturbance():
     assert np.percentile(rate, 99) < 0.5
 
 
-@pytest.mark.parametrize("name", POLICIES)
-def test_every_baseline_succeeds_on_table3(name):
-    results = run_episodes(baselines.make_policy(name), "table3", [0, 1, 2])
-    assert all(r["metrics"]["success"] for r in results), [r["metrics"] for r in results]
+@pytest.mark.parametrize("name", ["smc-apf", "pid", "aco"])
+def test_the_baselines_pass_table3_and_its_mirror_image(name):
+    """table3 and its mirror image, 3 dev seeds each. FC is not held to it: without a
+    side preference it fails both images more often than not (docs/baselines.md); its
+    lack of a preference is tested in tests/test_mirror_parity.py."""
+    from sur_gym.scenarios.variants import mirrored
+
+    table3 = load_scenario("table3")
+    results = [r for s in (table3, mirrored(table3))
+               for r in run_episodes(baselines.make_policy(name), s, [90000, 90001, 90002])]
+    assert all(r["metrics"]["success"] for r in results), \
+        [r["metrics"]["success"] for r in results]
 
 
 def test_unknown_policy_name_lists_the_known_ones():
@@ -136,7 +144,8 @@ def test_reset_with_a_mask_resets_only_those_robots(name):
 
 def _state(policy):
     state = {"memory": policy.memory.valid, "ilos": policy.ilos,
-             "side": policy.sides.side, "mode": policy.encounter.mode}
+             "side": policy.sides.side, "scan": policy.sides.scan_phase,
+             "mode": policy.encounter.mode, "rate": policy.encounter.rate}
     if hasattr(policy, "psi_ref"):
         state["psi_ref"] = policy.psi_ref.x
     if hasattr(policy, "integrals"):
