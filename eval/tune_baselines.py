@@ -1,0 +1,296 @@
+"""Tuning the classical baselines on a dev set that shares nothing with the leaderboard.
+
+The **dev set** (:func:`dev_episodes`):
+
+- procedural layouts ``procedural-{easy,medium,hard}@<seed>``, layout seeds 500000-500199;
+- variants of the six paper scenarios (``sur_gym.scenarios.variants``): the mirror image,
+  the static obstacles shifted +-0.15 m and +-0.3 m sideways, and perturbed layouts with
+  perturbation seeds 500000 and up;
+- episode seeds 90000 and up everywhere.
+
+Never used here: the leaderboard's suites (``eval/suites/*.yaml``: their layouts), its
+episode seeds (0-9, 1000-1009, 2000-2009, 3000-3009, 4000-4009), and the paper scenarios
+as shipped (unvaried), whatever the seed. :func:`check_dev_episode` refuses them.
+
+The **test set** (:func:`test_episodes`, for the report, never for a choice): the paper
+scenarios as shipped and their mirrored, shifted and perturbed variants (perturbation
+seeds 100-109), episode seeds 0-9.
+
+**Tuning** (:func:`tune`) is a coordinate search with a fixed budget: for each parameter
+in :data:`SEARCH_SPACE` in turn, every candidate value is evaluated with the others held
+at the best so far, on a fixed sample of the dev set; the best score is kept (ties keep
+the current value). The score is the mean success rate over the groups (procedural
+levels and paper-scenario variants, equally weighted) minus 0.001 per second of mean
+episode time. Run::
+
+    python -m eval.tune_baselines tune --policy smc-apf --budget 40 --out tuning.json
+    python -m eval.tune_baselines dev --policy smc-apf      # the dev scores of a config
+    python -m eval.tune_baselines test --policy smc-apf     # the held-out report
+
+``docs/baselines.md`` records how it was run and what it chose; the chosen values are
+the defaults of the config dataclasses (frozen: they are not tuned again on the test).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import json
+import time
+import warnings
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+import baselines
+from baselines.vertical import VerticalConfig
+from eval.atomic import atomic_write
+from eval.rollout import run_mixed
+from eval.suites import available_suites, load_suite
+from sur_gym.scenarios import SHIPPED_SCENARIOS, Scenario, load_scenario
+from sur_gym.scenarios.variants import mirrored, perturbed, shifted
+
+DEV_LAYOUT_SEEDS = range(500000, 500200)
+DEV_EPISODE_SEED = 90000
+LEADERBOARD_SEEDS = frozenset(s for base in (0, 1000, 2000, 3000, 4000)
+                              for s in range(base, base + 10))
+TEST_PERTURB_SEEDS = range(100, 110)
+SHIFTS_M = (-0.3, -0.15, 0.15, 0.3)
+LEVELS = ("easy", "medium", "hard")
+
+
+# ----- the dev and test sets ---------------------------------------------------------------
+def _suite_layouts() -> set[str]:
+    return {spec for name in available_suites() for spec in load_suite(name).specs}
+
+
+def check_dev_episode(scenario: Any, seed: int) -> None:
+    """Raise ``ValueError`` for an episode that the dev set must not contain."""
+    if seed in LEADERBOARD_SEEDS or seed < DEV_EPISODE_SEED:
+        raise ValueError(f"episode seed {seed} is not a dev seed (>= {DEV_EPISODE_SEED})")
+    name = scenario if isinstance(scenario, str) else scenario.name
+    if name in SHIPPED_SCENARIOS:
+        raise ValueError(f"'{name}' as shipped is a test scenario; use its variants")
+    if isinstance(scenario, str) and scenario in _suite_layouts():
+        raise ValueError(f"'{scenario}' is a leaderboard layout")
+
+
+def paper_variants(scenario: Scenario, perturb_seeds: Iterable[int]) -> list[Scenario]:
+    """The mirror image, the sideways shifts and the perturbations of ``scenario`` that
+    are valid scenarios (a shift that pushes an obstacle out of the pool is left out)."""
+    out = [mirrored(scenario)]
+    if any(not ob.is_moving for ob in scenario.obstacles):
+        for offset in SHIFTS_M:
+            try:
+                out.append(shifted(scenario, offset))
+            except ValueError:
+                pass
+    if scenario.obstacles:
+        out += [perturbed(scenario, seed) for seed in perturb_seeds]
+    return out
+
+
+def dev_episodes(layouts_per_level: int = 200, perturbations: int = 10,
+                 episodes_per_variant: int = 3) -> list[tuple[Any, int, str]]:
+    """(scenario, episode seed, group) triples of the dev set (see the module docstring);
+    the first ``layouts_per_level`` layout seeds of each level."""
+    out = []
+    for level in LEVELS:
+        for k, layout in enumerate(DEV_LAYOUT_SEEDS[:layouts_per_level]):
+            out.append((f"procedural-{level}@{layout}", DEV_EPISODE_SEED + k,
+                        f"procedural-{level}"))
+    for name in SHIPPED_SCENARIOS:
+        base = load_scenario(name)
+        for variant in paper_variants(base, DEV_LAYOUT_SEEDS[:perturbations]):
+            for k in range(episodes_per_variant):
+                out.append((variant, DEV_EPISODE_SEED + k, f"{name}~variants"))
+    for scenario, seed, _ in out:
+        check_dev_episode(scenario, seed)
+    return out
+
+
+def test_episodes(episodes: int = 10) -> list[tuple[Any, int, str]]:
+    """The held-out report's episodes: each paper scenario as shipped (group ``paper``)
+    and its variants (group ``<name>~variants``), episode seeds 0..episodes-1."""
+    out = []
+    for name in SHIPPED_SCENARIOS:
+        base = load_scenario(name)
+        out += [(name, k, name) for k in range(episodes)]
+        for variant in paper_variants(base, TEST_PERTURB_SEEDS):
+            out += [(variant, k, f"{name}~variants") for k in range(episodes)]
+    return out
+
+
+# ----- evaluating a policy -------------------------------------------------------------------
+def evaluate(make_policy: Callable[[], Any], episodes: Sequence[tuple[Any, int, str]],
+             max_batch: int = 256) -> dict[str, Any]:
+    """Success rate, mean time and the failed episodes per group, and the score."""
+    policy = make_policy()
+    results = run_mixed(policy, [(s, seed) for s, seed, _ in episodes],
+                        max_batch=max_batch, keep_trajectory=lambda k: False)
+    groups: dict[str, list[dict]] = {}
+    for (_, seed, group), res in zip(episodes, results, strict=True):
+        groups.setdefault(group, []).append(res["metrics"] | {"seed": seed,
+                                                               "scenario": res["scenario"]})
+    out: dict[str, Any] = {"groups": {}}
+    for group, rows in groups.items():
+        out["groups"][group] = {
+            "episodes": len(rows),
+            "success_rate": float(np.mean([r["success"] for r in rows])),
+            "collision_rate": float(np.mean([r["collisions"] > 0 for r in rows])),
+            "time_s": float(np.mean([r["time_s"] for r in rows])),
+            "failed": [f"{r['scenario']}#{r['seed']}" for r in rows if not r["success"]],
+        }
+    out["score"] = score(out["groups"])
+    if hasattr(policy, "avoidance_shares"):
+        out["avoidance_shares"] = policy.avoidance_shares()
+    return out
+
+
+def score(groups: dict[str, dict]) -> float:
+    """Mean success rate over the groups minus 0.001 per second of mean episode time."""
+    rates = [g["success_rate"] for g in groups.values()]
+    times = [g["time_s"] for g in groups.values()]
+    return float(np.mean(rates) - 0.001 * np.mean(times))
+
+
+# ----- the search -------------------------------------------------------------------------------
+#: parameter path (dotted, into the policy's config dataclass) -> candidate values
+SEARCH_SPACE: dict[str, dict[str, tuple]] = {
+    "smc-apf": {
+        "apf_gain": (0.0, 0.005, 0.01, 0.02),
+        "avoidance.r_a_m": (0.4, 0.45, 0.5),
+        "avoidance.r_s_m": (0.9, 1.1, 1.3),
+        "avoidance.side.tie_rad": (0.6, 1.0, 1.4),
+        "avoidance.side.scan_rad": (0.0, 1.2, 1.4),
+        "avoidance.memory.drop_unsupported": (True, False),
+        "avoidance.hold_range_m": (0.6, 0.8, 1.0),
+        "avoidance.mover_speed_mps": (0.03, 0.06, 0.1),
+        "avoidance.encounter.look_s": (1.5, 2.5),
+        "avoidance.encounter.lane_pass_m": (0.0, 0.6, 1.2),
+        "avoidance.vertical": (VerticalConfig(), None),
+        "cruise_speed_mps": (0.2, 0.24),
+    },
+    # PID and FC share the avoidance layer; their own gains keep their defaults
+    "pid": {
+        "avoidance.side.scan_sweep_s": (4.0, 8.0),
+        "avoidance.side.tie_rad": (0.6, 1.0),
+        "avoidance.r_a_m": (0.45, 0.5),
+        "cruise_speed_mps": (0.2, 0.24),
+    },
+    "fc": {
+        "avoidance.side.scan_sweep_s": (4.0, 8.0),
+        "avoidance.side.tie_rad": (0.6, 1.0),
+        "avoidance.r_a_m": (0.45, 0.5),
+        "cruise_speed_mps": (0.2, 0.24),
+    },
+}
+
+
+def replace_path(config: Any, path: str, value: Any) -> Any:
+    """``config`` (nested frozen dataclasses) with the field at dotted ``path`` set."""
+    head, _, rest = path.partition(".")
+    if not rest:
+        return dataclasses.replace(config, **{head: value})
+    return dataclasses.replace(config, **{head: replace_path(getattr(config, head), rest,
+                                                             value)})
+
+
+def get_path(config: Any, path: str) -> Any:
+    for part in path.split("."):
+        config = getattr(config, part)
+    return config
+
+
+def default_config(policy: str) -> Any:
+    return baselines.make_policy(policy).cfg
+
+
+def tune(policy: str, episodes: Sequence[tuple[Any, int, str]], budget: int,
+         log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Coordinate search (see the module docstring) of at most ``budget`` evaluations."""
+    config = default_config(policy)
+    best = evaluate(lambda: baselines.make_policy(policy, config=config), episodes)
+    history = [{"changes": {}, "score": best["score"]}]
+    log(f"start: score {best['score']:.4f}")
+    used = 1
+    seen = {config}  # the configs (frozen dataclasses) already evaluated
+    for path, values in SEARCH_SPACE[policy].items():
+        current = get_path(config, path)
+        for value in values:
+            if used >= budget:
+                break
+            trial = replace_path(config, path, value)
+            if trial in seen:
+                continue
+            seen.add(trial)
+            res = evaluate(lambda trial=trial: baselines.make_policy(policy, config=trial),
+                           episodes)
+            used += 1
+            history.append({"changes": {path: value}, "score": res["score"]})
+            log(f"{path} = {value}: score {res['score']:.4f} (best {best['score']:.4f})")
+            if res["score"] > best["score"]:
+                best, config, current = res, trial, value
+        log(f"{path}: keep {current}")
+    chosen = {path: get_path(config, path) for path in SEARCH_SPACE[policy]}
+    return {"policy": policy, "evaluations": used, "chosen": chosen, "best": best,
+            "history": history}
+
+
+# ----- the command line ----------------------------------------------------------------------
+def _print_groups(res: dict[str, Any]) -> None:
+    for group, g in sorted(res["groups"].items()):
+        print(f"{group:28s} {g['success_rate']:6.1%} of {g['episodes']:4d}  "
+              f"time {g['time_s']:6.1f} s  failed: {', '.join(g['failed'][:6])}"
+              f"{' ...' if len(g['failed']) > 6 else ''}")
+    print(f"score {res['score']:.4f}")
+    if "avoidance_shares" in res:
+        print("avoidance shares of the acceleration:", res["avoidance_shares"])
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m eval.tune_baselines", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("command", choices=("tune", "dev", "test"))
+    ap.add_argument("--policy", default="smc-apf")
+    ap.add_argument("--layouts", type=int, default=40, help="dev layouts per level")
+    ap.add_argument("--perturbations", type=int, default=5)
+    ap.add_argument("--episodes", type=int, default=3, help="episodes per variant")
+    ap.add_argument("--budget", type=int, default=40, help="evaluations (tune)")
+    ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                    help="override a config field (dotted path, Python literal), dev/test")
+    ap.add_argument("--out", help="write the result as JSON")
+    args = ap.parse_args(argv)
+    config = default_config(args.policy)
+    for item in args.set:
+        path, _, value = item.partition("=")
+        config = replace_path(config, path, ast.literal_eval(value))
+
+    def make() -> Any:
+        return baselines.make_policy(args.policy, config=config)
+
+    warnings.filterwarnings("ignore", module="sur_gym.ideal")  # layouts without a passage
+    start = time.perf_counter()
+    if args.command == "test":
+        res = evaluate(make, test_episodes(args.episodes))
+        _print_groups(res)
+    else:
+        eps = dev_episodes(args.layouts, args.perturbations, args.episodes)
+        if args.command == "dev":
+            res = evaluate(make, eps)
+            _print_groups(res)
+        else:
+            res = tune(args.policy, eps, args.budget)
+            print(json.dumps(res["chosen"], indent=1, default=repr))
+            _print_groups(res["best"])
+    res["wall_s"] = time.perf_counter() - start
+    print(f"wall {res['wall_s']:.0f} s")
+    if args.out:
+        atomic_write(args.out, json.dumps(res, indent=1, default=repr) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
