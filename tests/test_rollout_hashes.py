@@ -27,7 +27,8 @@ HASH_FILE = Path(__file__).parent / "data" / "rollout_hashes.json"
 SCENARIOS = ("table3", "case1_tracking", "case2_static", "case3_moving", "pool_tracking",
              "pool_obstacles", "procedural-easy@7005", "procedural-medium@5262",
              "procedural-hard@1308")
-POLICIES = ("smc-apf", "pid", "fc", "aco", "ppo", "sac", "ppo-residual", "sac-residual")
+POLICIES = ("smc-apf", "smc-apf-paper", "pid", "fc", "aco", "ppo", "sac", "ppo-residual",
+            "sac-residual")
 VECTOR_STEPS, SINGLE_STEPS, MULTI_STEPS = 80, 40, 80
 INFO_KEYS = ("position", "velocity", "cost", "collision", "reached", "time_s",
              "path_distance_m", "min_clearance_m", "obstacle_active")
