@@ -18,9 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import signal
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -29,6 +27,16 @@ from rich.table import Table
 
 from eval import meta, stats, tables
 from eval.backends import BackendError, execute
+from eval.cli_common import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    OneLineParser,
+    OutputPathError,
+    at_least,
+    check_output_file,
+    check_output_folder,
+    sigterm_as_interrupt,
+)
 from eval.compare import as_json, as_table_rows, compare
 from eval.evaluate import assemble, plan
 from eval.leaderboard import PROTOCOLS, run_leaderboard
@@ -47,14 +55,13 @@ class UsageError(Exception):
     """Bad input: reported without a traceback, exit status 2."""
 
 
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+_non_negative = at_least(0)  # seeds
+# upper bounds that keep a plan in memory (a typo of 10**9 episodes is not a plan)
+_workers = at_least(1, 1024)
+_episodes = at_least(1, 100_000)
+_seed_groups = at_least(1, 1_000)
+_resamples = at_least(1, 1_000_000)
+_frames = at_least(1, 10_000)
 
 
 def _csv(text: str) -> list[str]:
@@ -62,7 +69,7 @@ def _csv(text: str) -> list[str]:
 
 
 def _add_backend_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--workers", type=_positive, default=2,
+    p.add_argument("--workers", type=_workers, default=2,
                    help="parallel worker processes (default 2; 1 runs in this process)")
     p.add_argument("--backend", choices=("process", "ray"), default="process",
                    help="local process pool (default) or a Ray cluster (extra [ray])")
@@ -73,12 +80,12 @@ def _add_backend_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env-id", choices=ENV_IDS, default=LATEST_ENV_ID,
                    help=f"the env the episodes run on (default {LATEST_ENV_ID}; episode "
                         "metrics are the same on every version, which differ in reward only)")
-    p.add_argument("--resamples", type=_positive, default=stats.N_RESAMPLES,
+    p.add_argument("--resamples", type=_resamples, default=stats.N_RESAMPLES,
                    help=f"bootstrap resamples (default {stats.N_RESAMPLES})")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="sur-eval", description="Evaluate SUR policies (Table 3 metrics and more).")
     parser.add_argument("-v", "--verbose", action="store_true", help="log more")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -89,12 +96,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--scenario", required=True,
                      help="suite name (paper, procedural-easy, ...), suite file, scenario "
                           "name or scenario file")
-    run.add_argument("--episodes", type=_positive, default=10,
+    run.add_argument("--episodes", type=_episodes, default=10,
                      help="episodes per scenario and seed group (default 10)")
-    run.add_argument("--seed", type=int, default=None,
+    run.add_argument("--seed", type=_non_negative, default=None,
                      help="first episode seed (default: the suite's own, 90000 for the dev "
                           "set, else 0)")
-    run.add_argument("--seeds", type=_positive, default=1,
+    run.add_argument("--seeds", type=_seed_groups, default=1,
                      help="seed groups K: group g uses seeds SEED + 1000 g + 0..N-1 "
                           "(default 1)")
     run.add_argument("--out", type=Path, default=None, help="results JSON (sur-eval/1)")
@@ -107,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="also write an animation of every episode into DIR")
     run.add_argument("--video-format", choices=("gif", "mp4"), default="gif",
                      help="gif (Pillow, default) or mp4 (needs ffmpeg)")
-    run.add_argument("--video-frames", type=_positive, default=100,
+    run.add_argument("--video-frames", type=_frames, default=100,
                      help="at most this many frames per animation (default 100)")
     _add_backend_args(run)
 
@@ -116,8 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--full", action="store_true",
                     help="full protocol: 5 seed groups x 10 episodes, 2 per layout on the "
                          "procedural suites (default: reduced, 2 x 5, 1 per layout)")
-    lb.add_argument("--seeds", type=_positive, default=None, help="override the seed groups")
-    lb.add_argument("--episodes", type=_positive, default=None,
+    lb.add_argument("--seeds", type=_seed_groups, default=None,
+                    help="override the seed groups")
+    lb.add_argument("--episodes", type=_episodes, default=None,
                     help="override the episodes per seed group (on every suite)")
     lb.add_argument("--policies", type=_csv, default=None,
                     help="comma-separated subset (default: all baselines and agents)")
@@ -137,7 +145,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--statistic", choices=("iqm", "mean"), default="iqm",
                       help="compare IQMs (default) or means; success always as rates")
     cmp_.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    cmp_.add_argument("--resamples", type=_positive, default=stats.N_RESAMPLES)
+    cmp_.add_argument("--resamples", type=_resamples, default=stats.N_RESAMPLES)
 
     sub.add_parser("list", help="suites, scenarios, policies and agents")
     return parser
@@ -180,6 +188,11 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
         jobs = plan(args.policy, suite, args.episodes, args.seed, args.seeds,
                     args.trust_model, args.trajectories, min_jobs=args.workers,
                     env_id=args.env_id)
+        # every output path is checked before the evaluation, not after it
+        if args.out:
+            check_output_file(args.out, "--out")
+        if args.video:
+            check_output_folder(args.video, "--video")
     except (SuiteError, PolicyError, ValueError) as e:
         raise UsageError(str(e)) from None
     start = time.perf_counter()
@@ -231,6 +244,10 @@ def cmd_leaderboard(args: argparse.Namespace, console: Console) -> int:
 
 
     _check_backend(args)
+    try:
+        check_output_folder(args.out_dir, "--out-dir")
+    except OutputPathError as e:
+        raise UsageError(str(e)) from None
     if args.from_file:
         try:
             lb = read_leaderboard(args.from_file)
@@ -250,7 +267,7 @@ def cmd_leaderboard(args: argparse.Namespace, console: Console) -> int:
                                  args.workers, args.backend, args.address,
                                  not args.no_progress, args.resamples,
                                  settings={"env_id": args.env_id}, env_id=args.env_id)
-        except (SuiteError, PolicyError) as e:
+        except (SuiteError, PolicyError, ValueError) as e:
             raise UsageError(str(e)) from None
     paths = write_reports(lb, args.out_dir, figures=not args.no_figures)
     for suite in lb.suites:
@@ -306,35 +323,23 @@ COMMANDS = {"run": cmd_run, "leaderboard": cmd_leaderboard, "compare": cmd_compa
             "list": cmd_list}
 
 
-def _terminate(signum, frame):
-    raise KeyboardInterrupt  # unwinds like Ctrl-C: worker pools are terminated
-
-
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    previous = None
-    if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, _terminate)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     console = Console() if sys.stdout.isatty() else Console(width=200)
     try:
-        return COMMANDS[args.command](args, console)
+        with sigterm_as_interrupt():  # kill unwinds like Ctrl-C: worker pools end
+            return COMMANDS[args.command](args, console)
     except UsageError as e:
         print(f"sur-eval {args.command}: error: {e}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("sur-eval: interrupted", file=sys.stderr)
-        return 130
-    except Exception as e:
-
-        if isinstance(e, BackendError):
-            print(f"sur-eval {args.command}: error: {e}", file=sys.stderr)
-            return 1
-        raise
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        return EXIT_INTERRUPTED
+    except BackendError as e:
+        print(f"sur-eval {args.command}: error: {e}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

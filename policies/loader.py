@@ -22,6 +22,7 @@ An unknown name raises :class:`PolicyError` listing the known ones. Agents that 
 from __future__ import annotations
 
 import importlib
+import inspect
 import logging
 import pkgutil
 import re
@@ -70,7 +71,7 @@ def shipped_multi_agents() -> list[str]:
 
 def agent_names() -> set[str]:
     """Every agent name :mod:`policies.agents` knows, shipped in this checkout or not."""
-    return {*agents.SHIPPED, *agents.SHIPPED_MULTI}
+    return {*agents.SHIPPED, *agents.SHIPPED_MULTI, *agents.ARCHIVED}
 
 
 def agents_status() -> str:
@@ -123,7 +124,19 @@ def _from_import(spec: str) -> Policy:
         raise PolicyError(f"policy {spec!r}: cannot import it: {e}") from None
     is_model = isinstance(obj, Policy) or callable(getattr(obj, "predict", None))
     if isinstance(obj, type) or (callable(obj) and not is_model):
-        obj = obj()  # a class or a factory
+        # a class or a factory written for this: a Policy (or predict) class, or a Python
+        # function; not any callable (``os:system`` would be run with no argument)
+        maker = isinstance(obj, type) and (issubclass(obj, Policy) or callable(
+            getattr(obj, "predict", None)))
+        if not (maker or inspect.isfunction(obj)):
+            raise PolicyError(f"policy {spec!r}: {spec.partition(':')[2]} is a "
+                              f"{type(obj).__name__}, not a Policy class, an object with "
+                              f"predict(obs, deterministic=...) or a factory function")
+        try:
+            obj = obj()
+        except Exception as e:  # the user's code: any error, reported as theirs
+            raise PolicyError(f"policy {spec!r}: calling it failed: {type(e).__name__}: "
+                              f"{e}") from None
     return as_policy(obj, spec)
 
 
@@ -137,7 +150,8 @@ def load_policy(name_or_path: str, trust: bool = False, **kwargs: Any) -> Policy
     spec = str(name_or_path)
     if spec in discover_baselines():
         return make_policy(spec, **kwargs)
-    shipped = spec in shipped_agents() or spec in shipped_multi_agents()
+    shipped = (spec in shipped_agents() or spec in shipped_multi_agents()
+               or spec in agents.ARCHIVED)
     if shipped or (spec in agent_names() and not Path(spec).exists()):
         try:  # a known agent that is not shipped here: load_agent says so
             agent = agents.load_agent(spec)
