@@ -1,5 +1,9 @@
 """Oracle: a privileged planner-controller that knows the whole scenario (a feasibility check).
 
+One file on purpose (over 500 lines): the plan, the passage table built on it and the
+controller that reads both share one per-robot state and one set of settings; apart,
+each would be a half that nothing else uses.
+
 Not a fair competitor: it answers "can this layout be solved at all?", so that a suite
 holds only layouts some controller can solve and a sensor-only policy's failures mean
 something. The leaderboard ranks it on its own privileged track.
@@ -10,29 +14,36 @@ bounds, every static obstacle, every moving obstacle's motion (deterministic in 
 current. It does not know an episode's random draws (current fluctuations, force noise,
 parameter spread), nor where other robots will go.
 
-Plan, at reset (once per scenario and robot). Every static obstacle, and every linear
-mover at the point R where it stops, becomes a pillar over the full depth; the plan is
-the shortest path through the reference waypoints that keeps hull radius +
+Plan, at reset (once per scenario and robot, cached). Every static obstacle, and every
+linear mover at the point R where it stops, becomes a pillar over the full depth; the plan
+is the shortest path through the reference waypoints that keeps hull radius +
 ``plan_margins_m[k]`` from those pillars and hull radius + ``wall_margin_m`` from the walls
-(:func:`sur_gym.ideal.compute_ideal_path` on that map), trying the margins in turn. The
+(:func:`sur_gym.ideal.path_around` on that map), trying the margins in turn. The
 procedural generator keeps pillars 0.84 m apart (hull diameter + 0.3 m), so a margin of
 0.15 m always leaves a passage there; the true shapes are tried next, then the reference
-itself. The plan is resampled evenly (at most ``resample_m`` apart).
+itself. Chords shorten it, smoothing rounds its corners, and it is resampled evenly (at
+most ``resample_m`` apart). If it cannot pass the movers with the largest timing margin,
+the plan on the true shapes first is the other candidate.
 
-Timing, every step: candidate speeds along the plan (``speeds_mps``, backing up
-included, each capped where the plan turns sharply); for each, the robot's arc length
-over ``horizon_s`` with a first-order speed response, and every mover's true position at
-the same times; the fastest candidate that keeps ``mover_margin_m`` of clearance from
-every mover over the horizon, or, if none does, the one with the most.
+Timing (at reset): a passage table per candidate (:func:`passage_table`), a dynamic
+programme over time step, arc-length cell and present speed that gives, from every state,
+the speed for the next step that reaches the target soonest while the hull on the plan
+keeps ``timing_margins_m[k]`` from every mover (tried in turn), with the speed changing by
+at most one level a step (the robot cannot change its speed at once). Every table step the
+robot reads its next speed from its state; where the table has no passage from there, a
+reactive choice steps in (constant speeds over ``horizon_s``, with hysteresis).
 
-Tracking: a velocity controller. The desired ground velocity points at the plan point
-``lookahead_m`` ahead of the robot's projection on the plan (or along the plan, when
-stopping or backing up); the force it needs (the velocity error over
-``velocity_time_constant_s`` with an integral, plus the drag at the desired velocity
-through the water, with the scenario's mean current) sets the desired heading and pitch
-(thrust acts along the hull's axis) and the surge command; heading and pitch follow
-through the nominal plane models (:mod:`baselines.plane`). Batched over robots with
-numpy: the per-robot Python work is at reset only.
+Tracking, every step: a velocity controller. The desired ground velocity runs along the
+plan's tangent ``lead_m`` ahead of the robot's projection, plus a bounded pull onto the
+plan, with what closes on an obstacle or a wall too fast taken out (a safety filter on the
+true positions and motions: the hull strays from the plan under noise and current). The
+force it needs (the velocity error over ``velocity_time_constant_s`` with an integral,
+plus the drag at the desired velocity through the water, with the scenario's mean current)
+sets the heading (the hull along the plan, turned by the crab angle that points its
+thrust, forward or backward, where the force is needed), the pitch (thrust acts along the
+hull's axis) and the surge command; heading and pitch follow through the nominal plane
+models (:mod:`baselines.plane`). Batched over robots with numpy: the per-robot Python work
+is at reset only.
 """
 
 from __future__ import annotations
@@ -43,6 +54,7 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
+import numba
 import numpy as np
 
 from baselines.base import Policy, register_policy
@@ -99,7 +111,7 @@ class OracleConfig:
     timing_cell_m: float = 0.025  # the passage table: arc-length cells ...
     timing_step_s: float = 0.4  # ... and time steps
     backing_cells: int = 2  # the table may back up this many cells a step
-    timing_blur_steps: int = 1  # a state is open if open this many steps before and after
+    timing_blur_steps: int = 2  # a state is open if open this many steps before and after
     timing_margins_m: tuple[float, ...] = (0.25, 0.15, 0.08)  # hull to mover, in turn
     speeds_mps: tuple[float, ...] = (-0.15, -0.05, 0.0, 0.05, 0.1, 0.15, 0.2, 0.25)
     horizon_s: float = 8.0
@@ -115,13 +127,19 @@ class OracleConfig:
     velocity_time_constant_s: float = 0.6
     velocity_integral_per_s: float = 0.5
     velocity_integral_limit_mps: float = 0.1
-    heading_from_force_n: float = 0.3  # below this horizontal force, hold the plan heading
-    reverse_hysteresis: float = 0.3  # cosine past 90 degrees that flips forward/backward
+    heading_from_force_n: float = 0.3  # thrust below this tilts the nose less (pitch)
     min_alignment: float = 0.15  # the speed limit's factor for a hull across the plan
     yaw_bandwidth_radps: float = 2.0
     pitch_bandwidth_radps: float = 2.0
     max_pitch_rad: float = 0.45
     max_yaw_command: float = 0.6
+    crab_max_rad: float = 1.0  # the hull turns from the plan at most this far ...
+    thrust_sign_hysteresis_n: float = 0.2  # ... and flips its thrust past this force
+    # the safety filter on the desired velocity: closing on an obstacle's (or a wall's)
+    # surface at most this rate per m of clearance beyond ``safety_floor_m`` ...
+    safety_rate_per_s: float = 0.3
+    safety_floor_m: float = 0.08
+    safety_range_m: float = 0.5  # ... for the surfaces nearer than this
 
 
 # ----- the map and the plan ------------------------------------------------------------
@@ -355,18 +373,28 @@ def surface_distances(points: np.ndarray, centres: np.ndarray, rows: np.ndarray)
 NO_PASSAGE = -128  # a passage-table entry from which the target cannot be reached in time
 
 
+def speed_levels(limits: np.ndarray, config: OracleConfig) -> int:
+    """The fastest move of the passage table, in cells per step (the moves are
+    ``-backing_cells`` to it, one cell per step apart)."""
+    return int(max(1, np.floor(limits.max() * config.timing_step_s / config.timing_cell_m
+                               + 1e-9)))
+
+
 def passage_table(plan: np.ndarray, limits: np.ndarray, movers: np.ndarray,
                   time_limit_s: float, config: OracleConfig, margin_m: float) -> np.ndarray:
-    """When to move along ``plan`` past the ``movers``: for every time step j and
-    arc-length cell c (``timing_step_s`` by ``timing_cell_m``) the move, in cells per step,
-    that reaches the target soonest from there (:data:`NO_PASSAGE` if it cannot be reached
-    within ``time_limit_s``), as int8 [T, S]. A backward dynamic programme over the
-    earliest arrival step (the move is given for closed states too): a state is open when
-    the hull on the plan there keeps
-    ``margin_m`` from every mover at that step and the steps either side; a move
-    goes from ``backing_cells`` back to the speed limit of the cell (``limits``, the plan's
-    points) forward; a linear mover that has stopped at R counts no more (the plan keeps
-    clear of R). Ties go to the larger move."""
+    """When to move along ``plan`` past the ``movers``: for every time step j, arc-length
+    cell c (``timing_step_s`` by ``timing_cell_m``) and present move v (in cells per step,
+    index v - ``backing_cells``) the move to make in step j that reaches the target
+    soonest (its index; :data:`NO_PASSAGE` if the target cannot be reached within
+    ``time_limit_s``), as int8 [T, S, V]. A move differs from the present one by at most
+    one cell per step (about 0.16 m/s^2: the robot cannot change its speed at once, and a
+    schedule that assumed so would have it go and stop by turns), and is at most the
+    speed limit of its cell (``limits``, at the plan's points). A backward dynamic
+    programme over the earliest arrival step (a move is given for closed states too, so
+    that a robot that strayed into one is led out of it): a state is open when the hull on
+    the plan there keeps ``margin_m`` from every mover at that step and
+    ``timing_blur_steps`` either side; a linear mover that has stopped at R counts no more
+    (the plan keeps clear of R). Ties go to the larger move."""
     cell, step = config.timing_cell_m, config.timing_step_s
     spacing = max(float(np.linalg.norm(plan[1] - plan[0])), 1e-9)
     length = spacing * (len(plan) - 1)
@@ -389,45 +417,61 @@ def passage_table(plan: np.ndarray, limits: np.ndarray, movers: np.ndarray,
         open_[shift:] &= ~closed[:-shift]
         open_[:-shift] &= ~closed[shift:]
     most = np.maximum(1, np.floor(np.interp(at, grid, limits) * step / cell + 1e-9)).astype(int)
-    moves = np.arange(int(most.max()), -config.backing_cells - 1, -1)
-    index = np.arange(cells)
+    back = config.backing_cells
+    moves = np.arange(-back, speed_levels(limits, config) + 1)  # index v: move v - back
+    return _passage_programme(open_, most, moves, back)
+
+
+@numba.njit(cache=True)
+def _passage_programme(open_: np.ndarray, most: np.ndarray, moves: np.ndarray,
+                       back: int) -> np.ndarray:
+    """The backward programme of :func:`passage_table` over the open states ``open_``
+    [T, S], the cells' fastest moves ``most`` [S] and the moves ``moves`` [V]."""
+    steps, cells = open_.shape
+    levels = len(moves)
     unreachable = np.iinfo(np.int32).max
-    goal = index == cells - 1
-    arrive = np.where(goal, steps - 1, unreachable)
-    table = np.full((steps, cells), NO_PASSAGE, dtype=np.int8)
-    table[-1, goal] = 0
+    table = np.full((steps, cells, levels), NO_PASSAGE, dtype=np.int8)
+    arrive = np.full((cells, levels), unreachable, dtype=np.int32)
+    arrive[cells - 1, :] = steps - 1
+    table[steps - 1, cells - 1, :] = back
+    fresh = np.empty_like(arrive)
     for j in range(steps - 2, -1, -1):
-        best = np.full(cells, unreachable)
-        choice = np.full(cells, NO_PASSAGE, dtype=np.int8)
-        for move in moves:  # largest first: a tie keeps the larger move
-            after = arrive[np.clip(index + move, 0, cells - 1)]
-            after = np.where(move <= most, after, unreachable)
-            better = after < best
-            best = np.where(better, after, best)
-            choice = np.where(better, move, choice)
-        reachable = best < unreachable
-        arrive = np.where(goal, j, np.where(open_[j] & reachable, best, unreachable))
-        # a closed state still gets its best move: a robot that strayed into one (late, or
-        # off the plan) is led out of it
-        table[j] = np.where(goal, 0, np.where(reachable, choice, NO_PASSAGE))
+        for c in range(cells):
+            if c == cells - 1:
+                fresh[c, :] = j
+                table[j, c, :] = back
+                continue
+            for v in range(levels):
+                best, choice = unreachable, NO_PASSAGE
+                for change in (1, 0, -1):  # faster first: a tie keeps the larger move
+                    n = v + change
+                    if n < 0 or n >= levels or moves[n] > most[c]:
+                        continue
+                    after = arrive[min(max(c + moves[n], 0), cells - 1), n]
+                    if after < best:
+                        best, choice = after, n
+                table[j, c, v] = choice
+                fresh[c, v] = best if open_[j, c] else unreachable
+        arrive, fresh = fresh, arrive
     return table
 
 
-def arrival_step(table: np.ndarray | None) -> float:
-    """The step at which following ``table`` from the start reaches the target (0 without a
-    table, inf without a passage)."""
+def arrival_step(table: np.ndarray | None, backing_cells: int) -> float:
+    """The step at which following ``table`` from the start at rest reaches the target (0
+    without a table, inf without a passage)."""
     if table is None:
         return 0.0
-    step, cell, last = 0, 0, table.shape[1] - 1
+    step, cell, level, last = 0, 0, backing_cells, table.shape[1] - 1
     while cell < last:
-        if step >= table.shape[0] - 1 or table[step, cell] == NO_PASSAGE:
+        if step >= table.shape[0] - 1 or table[step, cell, level] == NO_PASSAGE:
             return math.inf
-        cell = max(0, cell + int(table[step, cell]))
+        level = int(table[step, cell, level])
+        cell = max(0, cell + level - backing_cells)
         step += 1
     return float(step)
 
 
-_PLAN_CACHE_SIZE = 256
+_PLAN_CACHE_SIZE = 64  # a hard layout's passage table is about 3 MB
 _POOL_CELLS = 64 * 2**20  # int8 cells of passage tables kept for the robots at once
 
 
@@ -436,7 +480,7 @@ class _RobotPlan:
     plan: np.ndarray  # [P, 3] evenly resampled
     limits: np.ndarray  # [P] speed limit at each point (m/s)
     movers: np.ndarray  # [M, F] obstacle rows
-    table: np.ndarray | None  # passage table [T, S] (None without movers)
+    table: np.ndarray | None  # passage table [T, S, V] (None without movers)
 
 
 class OraclePolicy(Policy):
@@ -473,50 +517,62 @@ class OraclePolicy(Policy):
         self.movers = np.zeros((n, 0, OBSTACLE_FIELDS))
         self.mover_mask = np.zeros((n, 0), dtype=bool)
         self.arrival_s = np.zeros((n, 0))  # when a linear mover stops at R (inf: never)
+        self.obstacles = np.zeros((n, 0, OBSTACLE_FIELDS))  # all of them, for the filter
+        self.obstacle_mask = np.zeros((n, 0), dtype=bool)
+        self.box_lo = np.full((n, 3), -np.inf)  # where the hull centre may be
+        self.box_hi = np.full((n, 3), np.inf)
         self.target = np.zeros((n, 3))
         self.current = np.zeros((n, 3))
         self.s_along = np.zeros(n)
         self.time_s = np.zeros(n)
         self.velocity_integral = np.zeros((n, 3))
         self.speed_pick = np.full(n, len(self.speeds) - 1)  # candidate chosen last step
-        self.reversed = np.zeros(n, dtype=bool)  # thrusting backwards (tail first)
+        self.backing = np.zeros(n, dtype=bool)  # backing up along the plan (tail first)
+        self.pushing = np.ones(n, dtype=bool)  # the force along the plan is forward
         self.table_keys: list[tuple[str, int] | None] = [None] * n
         self.table_offset = np.full(n, -1)  # in the pool (-1: no movers, no table)
-        self.table_shape = np.ones((n, 2), dtype=int)  # steps, cells
+        self.table_shape = np.ones((n, 3), dtype=int)  # steps, cells, moves
+        self.move = np.zeros(n, dtype=int)  # the present move's index in the table
+        self.move_step = np.full(n, -1)  # the table step it was chosen at
+        self.stuck = np.zeros(n, dtype=bool)  # no passage from the state: reactive
 
     def _robot_plan(self, scenario, robot: int) -> tuple[tuple[str, int], _RobotPlan]:
-        """The key and the plan of one robot, cached: a function of the scenario alone. The
-        plan around pillars, or if the movers leave it no passage (the map alone cannot
-        tell which side of a post a shuttle sweeps), the one around the true shapes."""
+        """The key and the plan of one robot, cached: a function of the scenario alone.
+        The plan around pillars if its passage keeps the largest timing margin, else the
+        better of it and the one around the true shapes (the map alone cannot tell which
+        side of a post a shuttle sweeps): the larger margin, then the earlier arrival."""
         key = (scenario.model_dump_json(), robot)
         if key not in self._plans:
             movers = mover_rows(scenario)
-            candidates = []
+            best, best_score = None, (math.inf, math.inf)
             for pillars_first in (True, False):
                 plan = resample(plan_path(scenario, robot, self.cfg, pillars_first),
                                 self.cfg.resample_m)
-                if any(np.array_equal(plan, c.plan) for c in candidates):
+                if best is not None and np.array_equal(plan, best.plan):
                     continue
                 limits = self._speed_limits(plan, scenario)
-                table = self._passage(plan, limits, movers, scenario.time_limit_s)
-                candidates.append(_RobotPlan(plan, limits, movers, table))
-                if arrival_step(table) < math.inf:  # the pillar plan if it has a passage
-                    break
+                table, rank = self._passage(plan, limits, movers, scenario.time_limit_s)
+                score = (rank, arrival_step(table, self.cfg.backing_cells))
+                if score < best_score:
+                    best, best_score = _RobotPlan(plan, limits, movers, table), score
+                if best_score[0] == 0 and best_score[1] < math.inf:
+                    break  # the pillar plan if it passes with the largest margin
             if len(self._plans) >= _PLAN_CACHE_SIZE:
                 self._plans.pop(next(iter(self._plans)))
-            self._plans[key] = min(candidates, key=lambda c: arrival_step(c.table))
+            self._plans[key] = best
         return key, self._plans[key]
 
     def _passage(self, plan: np.ndarray, limits: np.ndarray, movers: np.ndarray,
-                 time_limit_s: float) -> np.ndarray | None:
+                 time_limit_s: float) -> tuple[np.ndarray | None, int]:
         """The passage table with the largest timing margin that has a passage from the
-        start (the smallest margin's if none has); None without movers."""
-        table = None
-        for margin in self.cfg.timing_margins_m if len(movers) else ():
+        start (the smallest margin's if none has), and that margin's rank (0: the
+        largest; the number of margins: none has a passage); (None, 0) without movers."""
+        table, margins = None, self.cfg.timing_margins_m if len(movers) else ()
+        for rank, margin in enumerate(margins):
             table = passage_table(plan, limits, movers, time_limit_s, self.cfg, margin)
-            if table[0, 0] != NO_PASSAGE:
-                break
-        return table
+            if arrival_step(table, self.cfg.backing_cells) < math.inf:
+                return table, rank
+        return table, len(margins)
 
     def _table_offset(self, key: tuple[str, int], table: np.ndarray) -> int:
         """Where ``table`` starts in the flat pool of passage tables that ``act`` indexes
@@ -593,10 +649,11 @@ class OraclePolicy(Policy):
             robot = self._robot_index(scen, dec.pos[i])
             key, robot_plan = self._robot_plan(scen, robot)
             self._store(i, robot_plan.plan, robot_plan.limits, robot_plan.movers)
+            self._store_obstacles(i, scen)
             table = robot_plan.table
             self.table_keys[i] = key if table is not None else None
             self.table_offset[i] = -1 if table is None else self._table_offset(key, table)
-            self.table_shape[i] = (1, 1) if table is None else table.shape
+            self.table_shape[i] = (1, 1, 1) if table is None else table.shape
             self.target[i] = scen.target(robot)
             current = scen.disturbance.current
             self.current[i] = current.speed_mps * np.array(
@@ -605,7 +662,11 @@ class OraclePolicy(Policy):
         self.s_along[robots] = 0.0
         self.velocity_integral[robots] = 0.0
         self.speed_pick[robots] = len(self.speeds) - 1
-        self.reversed[robots] = False
+        self.move[robots] = self.cfg.backing_cells  # at rest
+        self.move_step[robots] = -1
+        self.stuck[robots] = False
+        self.backing[robots] = False
+        self.pushing[robots] = True
 
     def _store(self, i: int, plan: np.ndarray, limits: np.ndarray, movers: np.ndarray) -> None:
         """Put robot ``i``'s plan and movers into the padded batch arrays (grown as needed)."""
@@ -638,6 +699,57 @@ class OraclePolicy(Policy):
         self.arrival_s[i, :count] = np.where(movers[:, O_MOTION] == MOTION_LINEAR,
                                              stroke / np.maximum(movers[:, O_SPEED], 1e-12),
                                              np.inf)
+
+    def _store_obstacles(self, i: int, scenario) -> None:
+        """Robot ``i``'s obstacles (true shapes and motions) and box, for the safety filter."""
+        rows = np.array([pack_obstacle(ob) for ob in scenario.obstacles],
+                        dtype=float).reshape(-1, OBSTACLE_FIELDS)
+        count, slots = len(rows), self.obstacles.shape[1]
+        if count > slots:
+            self.obstacles = np.concatenate(
+                [self.obstacles, np.zeros((self.n, count - slots, OBSTACLE_FIELDS))], 1)
+            self.obstacle_mask = np.concatenate(
+                [self.obstacle_mask, np.zeros((self.n, count - slots), dtype=bool)], 1)
+        self.obstacles[i] = 0.0
+        self.obstacles[i, :count] = rows
+        self.obstacle_mask[i] = False
+        self.obstacle_mask[i, :count] = True
+        self.box_lo[i], self.box_hi[i] = centre_box(scenario.bounds)
+
+    def _safe_velocity(self, pos: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``v`` [n, 3] with what closes on a surface too fast taken out: for every obstacle
+        (at its true position, moving with it) and wall within ``safety_range_m`` of the
+        hull, the velocity relative to it along the surface normal n must be at least
+        -``safety_rate_per_s`` x (clearance - ``safety_floor_m``); a violation is added
+        back along n, surface by surface. The plan keeps its margins, but the hull strays
+        from it under noise and current, and the timing table assumes it on the plan."""
+        cfg = self.cfg
+        out = np.array(v, dtype=float)
+        if self.obstacles.shape[1]:
+            rows = self.obstacles
+            now = mover_centres(rows, self.time_s[:, None])[:, 0]  # [n, K, 3]
+            ahead = mover_centres(rows, self.time_s[:, None] + self.dt)[:, 0]
+            moving = (ahead - now) / self.dt
+            eps = 1e-4
+            offsets = np.concatenate([np.eye(3), -np.eye(3)]) * eps  # [6, 3]
+            probes = pos[:, None, None] + offsets[None, :, None]  # [n, 6, 1, 3]
+            d = surface_distances(probes, now[:, None], rows[:, None])  # [n, 6, K]
+            normal = unit(np.moveaxis((d[:, :3] - d[:, 3:]) / (2 * eps), 1, 2))  # [n, K, 3]
+            clear = surface_distances(pos[:, None], now, rows) - HULL_RADIUS_M  # [n, K]
+            active = self.obstacle_mask & (clear < cfg.safety_range_m)
+            for k in np.flatnonzero(active.any(axis=0)):
+                rel = np.einsum("ni,ni->n", out - moving[:, k], normal[:, k])
+                need = -cfg.safety_rate_per_s * (clear[:, k] - cfg.safety_floor_m)
+                add = np.where(active[:, k], np.maximum(need - rel, 0.0), 0.0)
+                out += add[:, None] * normal[:, k]
+        for axis in range(3):  # the walls, floor and surface (none in open water)
+            for bound, sign in ((self.box_lo, 1.0), (self.box_hi, -1.0)):
+                clear = sign * (pos[:, axis] - bound[:, axis])
+                need = -cfg.safety_rate_per_s * (clear - cfg.safety_floor_m)
+                add = np.where(clear < cfg.safety_range_m,
+                               np.maximum(need - sign * out[:, axis], 0.0), 0.0)
+                out[:, axis] += sign * add
+        return out
 
     # ----- acting ------------------------------------------------------------------------
     def _point_at(self, s_m: np.ndarray, table: np.ndarray | None = None) -> np.ndarray:
@@ -721,12 +833,24 @@ class OraclePolicy(Policy):
         tabled = self.table_offset >= 0
         if not tabled.any():
             return limit
-        steps, cells = self.table_shape[:, 0], self.table_shape[:, 1]
+        steps, cells, levels = self.table_shape.T
         j = np.minimum((self.time_s / cfg.timing_step_s).astype(int), steps - 1)
         c = np.clip(np.rint(s_now / cfg.timing_cell_m).astype(int), 0, cells - 1)
-        move = self._pool[np.where(tabled, self.table_offset + j * cells + c, 0)]
-        stuck = tabled & (move == NO_PASSAGE)
-        timed = np.minimum(move * (cfg.timing_cell_m / cfg.timing_step_s), limit)
+        back = cfg.backing_cells
+        # a new move once per table step, from the present one; where the robot's speed has
+        # left the schedule's by more than a move (it was held up), from the one it makes
+        measured = np.clip(np.rint(along_speed * cfg.timing_step_s / cfg.timing_cell_m)
+                           + back, 0, levels - 1).astype(int)
+        present = np.where(np.abs(measured - self.move) > 1, measured, self.move)
+        due = tabled & (j != self.move_step)
+        index = self.table_offset + (j * cells + c) * levels + present
+        entry = self._pool[np.where(due, index, 0)]
+        none = due & (entry == NO_PASSAGE)
+        self.stuck = tabled & np.where(due, none, self.stuck)  # for the rest of the step
+        self.move = np.where(due, np.where(none, measured, entry), self.move)
+        self.move_step = np.where(due, j, self.move_step)
+        stuck = self.stuck
+        timed = np.minimum((self.move - back) * (cfg.timing_cell_m / cfg.timing_step_s), limit)
         speed = np.where(tabled, timed, limit)
         if stuck.any():
             reactive, pick = self._choose_speed(pos, s_now, along_speed, alignment)
@@ -734,20 +858,25 @@ class OraclePolicy(Policy):
             self.speed_pick = np.where(stuck, pick, self.speed_pick)
         return speed
 
-    def _heading(self, force: np.ndarray, psi: np.ndarray, tangent: np.ndarray) -> np.ndarray:
-        """Desired heading: along the needed horizontal force or against it (the hull
-        thrusts both ways), whichever faces nearer to both the present heading and the
-        plan, so that braking or backing up does not turn the robot round; with
-        hysteresis, so that a force across the hull does not flip it back and forth; the
-        plan's heading when hardly any force is needed."""
-        facing = np.stack([np.cos(psi), np.sin(psi)], axis=1) + tangent[:, :2]
-        lean = np.einsum("ni,ni->n", force[:, :2], unit(facing)) / np.maximum(
-            np.hypot(force[:, 0], force[:, 1]), 1e-9)
-        self.reversed = np.where(self.reversed, lean < self.cfg.reverse_hysteresis,
-                                 lean < -self.cfg.reverse_hysteresis)
-        psi_force = np.arctan2(force[:, 1], force[:, 0]) + np.where(self.reversed, np.pi, 0.0)
-        steer = np.hypot(force[:, 0], force[:, 1]) > self.cfg.heading_from_force_n
-        return np.where(steer, psi_force, np.arctan2(tangent[:, 1], tangent[:, 0]))
+    def _crab_heading(self, force: np.ndarray, tangent: np.ndarray, speed: np.ndarray
+                      ) -> np.ndarray:
+        """Desired heading: the hull along the plan (tail first while backing up), turned
+        by the crab angle that gives the thrust, forward or backward, the needed force
+        across the plan; at most ``crab_max_rad``. The thrust's sign and the backing up
+        switch with hysteresis, so that the hull does not swing round when the force
+        along the plan changes sign."""
+        cfg = self.cfg
+        self.backing = np.where(self.backing, speed < 0.01, speed < -0.03)
+        axis = unit(np.where(self.backing[:, None], -tangent[:, :2], tangent[:, :2]))
+        normal = np.stack([-axis[:, 1], axis[:, 0]], axis=1)
+        f_along = np.einsum("ni,ni->n", force[:, :2], axis)
+        f_across = np.einsum("ni,ni->n", force[:, :2], normal)
+        h = cfg.thrust_sign_hysteresis_n
+        self.pushing = np.where(self.pushing, f_along > -h, f_along > h)
+        sign = np.where(self.pushing, 1.0, -1.0)
+        floor = np.abs(f_across) / math.tan(cfg.crab_max_rad)
+        delta = np.arctan2(sign * f_across, np.maximum(np.abs(f_along), floor + 1e-9))
+        return np.arctan2(axis[:, 1], axis[:, 0]) + delta
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         arr = self.check_obs(obs)
@@ -767,8 +896,8 @@ class OraclePolicy(Policy):
         to_plan = self._point_at(s_now) - pos
         pull = np.minimum(cfg.cross_gain_per_s * np.linalg.norm(to_plan, axis=1),
                           cfg.max_cross_speed_mps)
-        v_desired = speed[:, None] * self._tangent_at(s_now + cfg.lead_m) \
-            + pull[:, None] * unit(to_plan)
+        v_desired = self._safe_velocity(pos, speed[:, None] * self._tangent_at(
+            s_now + cfg.lead_m) + pull[:, None] * unit(to_plan))
         error = v_desired - dec.vel_w
         limit = cfg.velocity_integral_limit_mps
         self.velocity_integral = np.clip(self.velocity_integral + self.dt * error
@@ -776,7 +905,7 @@ class OraclePolicy(Policy):
         v_water = v_desired - self.current
         drag = (pm.x_u + pm.x_uu * np.linalg.norm(v_water, axis=1))[:, None] * v_water
         force = pm.m11 * (error + self.velocity_integral) / cfg.velocity_time_constant_s + drag
-        psi_d = self._heading(force, dec.psi, tangent)
+        psi_d = self._crab_heading(force, tangent, speed)
         heading = np.stack([np.cos(dec.psi), np.sin(dec.psi)], axis=1)
         thrust = np.einsum("ni,ni->n", force[:, :2], heading)  # along the hull, horizontal
         # the thrust tilts with the nose: nose down dives going ahead, climbs backing up
