@@ -38,6 +38,10 @@ SUITES_DIR = Path(__file__).with_name("suites")
 STANDARD_SUITES = ("paper", "table3-variants", "procedural-easy", "procedural-medium",
                    "procedural-hard")
 DEV_SUITE = "dev"
+#: the dev set's layout seeds (every level) and its first episode seed: the dev suite
+#: (eval/freeze.py) and the baselines' tuning (eval/tune_baselines.py) draw from them only
+DEV_LAYOUT_SEEDS = range(500_000, 500_200)
+DEV_EPISODE_SEED = 90_000
 _FILE_SUFFIXES = (".yaml", ".yml", ".json")
 
 

@@ -10,12 +10,12 @@ from eval.suites import Suite
 
 
 def test_a_whole_suite_job_computes_the_same_statistics_as_the_parent():
-    suite = Suite("two", ("table3", "table3_mirrored"), ("table3", "table3_mirrored"))
+    suite = Suite("two", ("table3", "table3_mirrored_r0p08"), ("table3", "table3_mirrored_r0p08"))
     (job,) = plan("pid", suite, 3, seed=0, seed_groups=1, n_resamples=300,
-                  trajectory_scenarios=["table3_mirrored"])
+                  trajectory_scenarios=["table3_mirrored_r0p08"])
     result = run_job(job)
     assert result.statistics is not None
-    assert {t["scenario"] for t in result.trajectories} == {"table3_mirrored"}
+    assert {t["scenario"] for t in result.trajectories} == {"table3_mirrored_r0p08"}
     meta = collect({})
     ours = assemble("pid", suite, [result], meta, n_resamples=300)
     theirs = assemble("pid", suite, [dataclasses.replace(result, statistics=None)], meta,

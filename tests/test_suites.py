@@ -10,9 +10,15 @@ import numpy as np
 import pytest
 
 from eval.evaluate import episode_seeds
-from eval.freeze import DEV_EPISODE_SEED, FILTER_EPISODE_SEEDS
+from eval.freeze import FILTER_EPISODE_SEEDS, suite_candidates
 from eval.leaderboard import PROTOCOLS
-from eval.suites import DEV_SUITE, STANDARD_SUITES, available_suites, load_suite
+from eval.suites import (
+    DEV_EPISODE_SEED,
+    DEV_SUITE,
+    STANDARD_SUITES,
+    available_suites,
+    load_suite,
+)
 from sur_gym.ideal import ideal_path, min_max_error_m
 from sur_gym.parameters import HULL_RADIUS_M
 from sur_gym.scenarios import TABLE3_VARIANTS, load_scenario
@@ -37,6 +43,17 @@ def test_the_procedural_suites_hold_fifty_layouts_and_none_they_rejected(suites)
         assert len(s.names) >= 50
         assert all(n.startswith(f"procedural-{level}@") for n in s.names)
         assert not set(s.rejected) & set(s.names)
+
+
+def test_the_procedural_suites_are_their_draws_in_order(suites):
+    # kept and rejected together are the first candidates of the documented draw, the
+    # kept ones in draw order: the files are what eval.freeze made, not picked by hand
+    for level in ("easy", "medium", "hard"):
+        s = suites[f"procedural-{level}"]
+        drawn = [f"procedural-{level}@{seed}" for seed in
+                 suite_candidates(level, len(s.names) + len(s.rejected))]
+        assert sorted(drawn) == sorted([*s.names, *s.rejected])
+        assert [n for n in drawn if n in set(s.names)] == list(s.names)
 
 
 def test_table3_variants_are_shipped_feasible_and_differ_by_seed(suites):
@@ -88,6 +105,33 @@ def test_the_dev_set_shares_no_layout_and_no_seed_with_any_suite(suites):
                  for s in g}
     assert not board & dev_seeds
     assert not (board | dev_seeds) & set(FILTER_EPISODE_SEEDS)  # the filter's seeds, too
+
+
+def geometry(scenario) -> str:
+    """A scenario's layout alone: bounds, robots (paths, starts) and obstacles."""
+    data = scenario.to_dict()
+    return json.dumps({k: data[k] for k in ("bounds", "robots", "obstacles")}, sort_keys=True)
+
+
+def test_no_leaderboard_layout_is_one_the_baselines_were_tuned_on(suites):
+    # eval.tune_baselines tunes on procedural dev seeds and on variants of the paper
+    # scenarios (mirror images, shifts, perturbations): none may be a leaderboard layout,
+    # by geometry (the table3 variants add weak noise to table3's geometry)
+    from eval.tune_baselines import LEADERBOARD_SEEDS, dev_episodes
+
+    tuned = dev_episodes()
+    board = {geometry(load_scenario(spec)): (suite, spec) for suite in STANDARD_SUITES
+             for spec in suites[suite].specs}
+    names = {spec for suite in STANDARD_SUITES for spec in suites[suite].specs}
+    for scenario, seed, _ in tuned:
+        if isinstance(scenario, str):  # a procedural layout, named by its seed
+            assert scenario not in names, scenario
+        else:
+            assert geometry(scenario) not in board, (scenario.name, board.get(geometry(scenario)))
+        assert seed not in LEADERBOARD_SEEDS
+    protocol = {s for p in PROTOCOLS.values() for e in {p.episodes, p.layout_episodes or 1}
+                for g in episode_seeds(p.seed, e, p.seed_groups) for s in g}
+    assert protocol <= LEADERBOARD_SEEDS  # the tuner refuses every seed the board uses
 
 
 def test_rejected_layouts_are_not_loaded(tmp_path):

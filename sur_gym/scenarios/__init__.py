@@ -119,8 +119,8 @@ SHIPPED_SCENARIOS: tuple[str, ...] = (
 #: mirrored layout; weak noise so that seeds differ), shipped in ``data/variants/``: the
 #: ``table3-variants`` suite (docs/scenarios.md). Loaded by name like the shipped ones.
 TABLE3_VARIANTS: tuple[str, ...] = (
-    "table3_post_left_0p15",
-    "table3_post_left_0p30",
+    "table3_post_left_0p20",
+    "table3_post_left_0p25",
     "table3_post_right_0p10",
     "table3_post_r0p10",
     "table3_post_r0p20",
@@ -128,7 +128,7 @@ TABLE3_VARIANTS: tuple[str, ...] = (
     "table3_pool_3p0",
     "table3_heading_left_45",
     "table3_heading_right_45",
-    "table3_mirrored",
+    "table3_mirrored_r0p08",
 )
 
 #: Multi-robot scenarios (several SURs, each a moving obstacle to the others), shipped in
