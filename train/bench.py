@@ -69,8 +69,7 @@ def train_rate(algo: str, env_id: str, seconds: float, seed: int = 0,
     """Env steps per second while ``algo`` trains on the ``env_id`` block of its
     configuration (see the module docstring)."""
     cfg = load_config(algo, hyperparams, env_id=env_id)
-    cfg = cfg.model_copy(update={"distribution": cfg.distribution.model_copy(
-        update={"pool_size": min(cfg.distribution.pool_size, BENCH_POOL_SIZE)})})
+    cfg = cfg.with_pool_size(BENCH_POOL_SIZE)
     env, eval_env = training_envs(cfg, cfg.n_envs, seed, env_id)
     eval_env.close()
     env, _ = wrap_vec_env(env, cfg)

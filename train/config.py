@@ -5,8 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from policies.residual import load_base
 from sur_gym.registration import LATEST_ENV_ID
@@ -44,6 +45,17 @@ class DistributionSpec(_Model):
     one_way_fraction: float = Field(0.0, ge=0.0, le=1.0)
     # fraction of layouts with their obstacles removed (pure path tracking)
     clear_fraction: float = Field(0.0, ge=0.0, le=1.0)
+
+
+class CurriculumStage(_Model):
+    """One stage of a curriculum (:mod:`train.curriculum`): ``timesteps`` env steps on
+    ``distribution``, with the optimiser at ``learning_rate``."""
+
+    # env steps in this stage; the last stage runs until n_timesteps and gives none
+    timesteps: int | None = Field(None, ge=1)
+    distribution: DistributionSpec
+    # None: the hyperparams' learning_rate
+    learning_rate: float | None = Field(None, gt=0)
 
 
 class ShapingSpec(_Model):
@@ -93,6 +105,9 @@ class TrainConfig(_Model):
     # (SB3's VecFrameStack): a memory of the single range beam's recent readings
     frame_stack: int = Field(1, ge=1, le=64)
     distribution: DistributionSpec = DistributionSpec()
+    # stages of training distributions one after another by env step (train/curriculum.py),
+    # instead of one distribution; [] : none
+    curriculum: list[CurriculumStage] = []
     # the policy also sees this many nearest points of a sonar point map built from
     # its observations (train/memory.py); 0: off
     echo_memory: int = Field(0, ge=0, le=16)
@@ -117,6 +132,47 @@ class TrainConfig(_Model):
     # (train/residual.py); None: a plain policy
     residual: ResidualSpec | None = None
     hyperparams: dict[str, Any] = {}
+
+    @model_validator(mode="after")
+    def _one_curriculum(self) -> TrainConfig:
+        if not self.curriculum:
+            return self
+        if "distribution" in self.model_fields_set:
+            raise ValueError("give either distribution or curriculum (each stage has its "
+                             "own distribution)")
+        *earlier, last = self.curriculum
+        if any(stage.timesteps is None for stage in earlier):
+            raise ValueError("curriculum: every stage but the last needs timesteps")
+        if last.timesteps is not None:
+            raise ValueError("curriculum: the last stage runs until n_timesteps; give it "
+                             "no timesteps")
+        if sum(stage.timesteps for stage in earlier) >= self.n_timesteps:
+            raise ValueError(f"curriculum: the stages before the last take "
+                             f"{sum(stage.timesteps for stage in earlier)} steps, not fewer "
+                             f"than n_timesteps ({self.n_timesteps})")
+        if any(stage.learning_rate is not None for stage in self.curriculum) \
+                and not isinstance(self.hyperparams.get("learning_rate", 0.0), (int, float)):
+            raise ValueError("curriculum: a stage's learning_rate needs a numeric "
+                             "hyperparams learning_rate")
+        return self
+
+    def stages(self) -> list[tuple[int, DistributionSpec, float | None]]:
+        """``(first env step, distribution, learning rate or None)`` of every stage; one
+        stage (``distribution``, from step 0) without a curriculum."""
+        if not self.curriculum:
+            return [(0, self.distribution, None)]
+        starts = np.cumsum([0] + [s.timesteps for s in self.curriculum[:-1]])
+        return [(int(start), s.distribution, s.learning_rate)
+                for start, s in zip(starts, self.curriculum)]
+
+    def with_pool_size(self, most: int) -> TrainConfig:
+        """This config with at most ``most`` layouts per level in every stage's pool."""
+        def capped(d: DistributionSpec) -> DistributionSpec:
+            return d.model_copy(update={"pool_size": min(d.pool_size, most)})
+        return self.model_copy(update={
+            "distribution": capped(self.distribution),
+            "curriculum": [s.model_copy(update={"distribution": capped(s.distribution)})
+                           for s in self.curriculum]})
 
 
 #: The env's default control period (SUR-Obstacles-v0's dt_s, the sensor's 10 Hz).

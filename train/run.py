@@ -42,7 +42,7 @@ from train.config import (
     control_kwargs,
     load_config,
 )
-from train.distribution import LayoutPool
+from train.curriculum import Curriculum, curriculum_callback, training_source
 from train.export import export_agent, warm_start
 from train.imitation import Dataset, FreezeActor, KeepImitating, pretrain
 from train.interrupt import StopOnRequest, StopRequests, interrupted_summary, run_stoppable
@@ -108,16 +108,16 @@ def _shaped(venv, cfg, step_s: float):
     return venv
 
 
-def training_envs(cfg, n_envs: int, seed: int, env_id: str = ENV_ID):
-    """The training env (``n_envs`` robots on the config's layout pool) and the held-out
+def training_envs(cfg, n_envs: int, seed: int, env_id: str = ENV_ID, source=None):
+    """The training env (``n_envs`` robots on ``source``, by default the config's layout
+    pool or curriculum, :func:`train.curriculum.training_source`) and the held-out
     evaluation env, both before normalisation (:func:`wrap_vec_env`). The held-out env has
     the same wrapper chain (SB3 copies the VecNormalize statistics along matching chains)
     and control period; its success and VecMonitor returns are the env's own."""
     from stable_baselines3.common.vec_env import VecMonitor
 
-    dist = cfg.distribution
-    source = LayoutPool(dist.levels, dist.pool_size, seed, dist.tight_fraction,
-                        dist.one_way_fraction, dist.clear_fraction)
+    if source is None:
+        source = training_source(cfg, seed)
     control = control_kwargs(cfg)  # the policy's control period (action_repeat)
     step_s = control.get("dt_s", cfg.env_kwargs.get("dt_s", BASE_DT_S))
     env = _shaped(VecMonitor(_with_inputs(SURVecEnv(
@@ -238,7 +238,8 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
     n_envs = int(n_envs or cfg.n_envs)
     run_dir = run_folder(out, algo, seed)
     prepare_run_folder(run_dir, resume, overwrite)
-    raw_env, eval_env = training_envs(cfg, n_envs, seed, env_id)
+    source = training_source(cfg, seed)
+    raw_env, eval_env = training_envs(cfg, n_envs, seed, env_id, source=source)
     # what an SB3 zip of this run needs to act like the run (read by load_agent_file)
     residual = cfg.residual.model_dump() if cfg.residual is not None else None
     atomic_write(run_dir / "agent_io.json", json.dumps(
@@ -295,6 +296,8 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
                                    save_vecnormalize=True)
     callbacks = CallbackList([
         StopOnRequest(stop),
+        *([curriculum_callback(source, [rate for _, _, rate in cfg.stages()])]
+          if isinstance(source, Curriculum) else []),
         *([FreezeActor(cfg.freeze_actor_steps)] if cfg.freeze_actor_steps > 0 else []),
         *([KeepImitating(labels, cfg.pretrain, seed)] if labels is not None else []),
         checkpoints,
