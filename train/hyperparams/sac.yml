@@ -2,13 +2,13 @@
 common: &common
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false, clip_obs: 10.0, gamma: 0.99}
+
+SUR-Obstacles-v0:
+  <<: *common
   distribution:
     levels: {easy: 0.3, medium: 0.5, hard: 0.2}
     pool_size: 300
     tight_fraction: 0.5
-
-SUR-Obstacles-v0:
-  <<: *common
   n_envs: 8
   n_timesteps: 300000
   hyperparams:
@@ -26,9 +26,22 @@ SUR-Obstacles-v0:
 # v1: an update-to-data ratio of 1 (32 robots step, then 32 gradient steps), a 1M-sample
 # replay buffer, rewards scaled by VecNormalize (running return variance, gamma 0.997);
 # SAC's actions are tanh-squashed. On 2 CPU cores the gradient steps bound it to about
-# 100 env steps/s (docs/training.md, Throughput).
+# 100 env steps/s (docs/training.md, Throughput). The curriculum of ppo.yml, its first
+# stage shortened to SAC's step counts.
 SUR-Obstacles-v1:
   <<: *common
+  curriculum:
+    - timesteps: 150000
+      distribution:
+        levels: {easy: 0.7, medium: 0.3}
+        pool_size: 300
+        tight_fraction: 0.3
+        clear_fraction: 0.1
+    - distribution:
+        levels: {easy: 0.2, medium: 0.5, hard: 0.3}
+        pool_size: 300
+        tight_fraction: 0.5
+        clear_fraction: 0.05
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, gamma: 0.997}
   n_envs: 32
   n_timesteps: 1000000
