@@ -31,6 +31,8 @@ from sur_gym.scenarios import SHIPPED_MULTI_SCENARIOS, SHIPPED_SCENARIOS
 SELECTION = [f"procedural-medium@{s}" for s in range(700_000, 700_020)]
 PAPER = SHIPPED_SCENARIOS
 MULTI_SELECTION = [f"procedural-multi-medium@{s}" for s in range(800_000, 800_020)]
+#: the selection episodes' seed: from the dev range (>= 90000), none of the leaderboard's
+SELECTION_SEED = 90_000
 RUN_FOLDERS = {"ppo": "ppo", "sac": "sac", "ppo-multi": "ppo_multi", "ppo-residual": "ppo",
                "sac-residual": "sac"}
 
@@ -90,10 +92,10 @@ def main(argv: list[str] | None = None) -> int:
             continue
         policy = load_agent_dir(run / "export", name=args.algo)
         if multi:
-            sel = evaluate_multi_set(policy, MULTI_SELECTION)
+            sel = evaluate_multi_set(policy, MULTI_SELECTION, seeds=(SELECTION_SEED,))
             paper = evaluate_multi_set(policy, SHIPPED_MULTI_SCENARIOS, seeds=(0, 1, 2))
         else:
-            sel = evaluate(policy, SELECTION)
+            sel = evaluate(policy, SELECTION, seeds=(SELECTION_SEED,))
             paper = evaluate(policy, PAPER)
         summary = json.loads((run / "run.json").read_text())
         rows.append({"run": str(run), "seed": summary["seed"], "selection": sel,
@@ -115,9 +117,10 @@ def main(argv: list[str] | None = None) -> int:
                 "worlds)")
         envs = f"{s['n_worlds']} worlds x {s['n_robots']} robots"
         protocol = ("Selection set: 20 `procedural-multi-medium` layouts (seeds "
-                    "800000-800019), one episode each, per-agent success; second column: "
-                    "the shipped multi-robot scenarios, seeds 0-2. The leaderboard's "
-                    "multi-robot section has the full protocol with confidence intervals.")
+                    f"800000-800019), one episode each (episode seed {SELECTION_SEED}), "
+                    "per-agent success; second column: the shipped multi-robot scenarios, "
+                    "seeds 0-2. The leaderboard's multi-robot section has the full protocol "
+                    "with confidence intervals.")
         second = "shipped multi scenarios, per-agent success"
     else:
         residual = json.loads((Path(best["run"]) / "export" / "card.json").read_text()).get(
@@ -127,8 +130,9 @@ def main(argv: list[str] | None = None) -> int:
             "correction), train/residual.py)" if residual else "")
         envs = f"{s['n_envs']} envs"
         protocol = ("Selection set: 20 `procedural-medium` layouts (seeds 700000-700019), "
-                    "one episode each; paper suite: the six shipped scenarios, seed 0. The "
-                    "leaderboard has the full protocol with confidence intervals.")
+                    f"one episode each (episode seed {SELECTION_SEED}); paper suite: the six "
+                    "shipped scenarios, seed 0. The leaderboard has the full protocol with "
+                    "confidence intervals.")
         second = "paper-suite success"
     lines = [
         f"# {args.algo.upper()} agent `{shipped[args.algo]}`", "",
