@@ -1,23 +1,26 @@
 """``sur-eval``: evaluate policies, build the leaderboard, compare results files.
 
     sur-eval run --policy NAME_OR_PATH --scenario NAME_OR_PATH --episodes N --seed S \\
-                 [--seeds K] --out FILE.json [--workers 2] [--backend process|ray] \\
+                 [--seeds K] --out FILE.json [--json] [--workers N] [--backend local|ray] \\
                  [--address ADDR] [--video DIR]
     sur-eval leaderboard [--full] [--out-dir reports] [--policies a,b] [--suites s,t]
     sur-eval leaderboard --from reports/leaderboard.json     # re-render only
     sur-eval compare A.json B.json [--statistic iqm|mean] [--json]
+    sur-eval plot A.json [B.json ...] --out FIG.png [--scenario NAME]
     sur-eval list                                            # suites, scenarios, policies
 
 Runnable as ``python -m eval.cli``. Exit status: 0 on success, 2 on bad input (unknown
-policy or scenario, malformed file), 1 on a failure while running. See
+policy or scenario, malformed file), 1 on a failure while running, 130 interrupted. See
 ``docs/evaluation.md``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
+import os
 import sys
 import time
 from pathlib import Path
@@ -25,14 +28,19 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from eval import meta, stats, tables
-from eval.backends import BackendError, execute
+from eval import meta, plots, stats, tables
+from eval.atomic import atomic_open
+from eval.backends import BackendError, auto_workers, execute, ray_session, usable_cores
 from eval.cli_common import (
+    ADDRESS_HELP,
+    BACKEND_HELP,
+    BACKEND_METAVAR,
     EXIT_BAD_INPUT,
     EXIT_INTERRUPTED,
     OneLineParser,
     OutputPathError,
     at_least,
+    backend_arg,
     check_output_file,
     check_output_folder,
     sigterm_as_interrupt,
@@ -41,12 +49,24 @@ from eval.compare import as_json, as_table_rows, compare
 from eval.evaluate import assemble, plan
 from eval.leaderboard import PROTOCOLS, run_leaderboard
 from eval.report import write_reports
-from eval.results import ResultsError, read_leaderboard, read_results, write_results
+from eval.results import (
+    ResultsError,
+    dumps,
+    read_leaderboard,
+    read_results,
+    write_results,
+)
 from eval.suites import STANDARD_SUITES, SuiteError, available_suites, load_suite, resolve
-from eval.video import record_episode
-from policies import PolicyError, agents_status, discover_baselines, load_policy
+from eval.video import VIDEO_FORMATS, VideoError, record_episode
+from policies import PolicyError, agents_status, discover_baselines, known_names, load_policy
 from sur_gym.registration import ENV_IDS, LATEST_ENV_ID
-from sur_gym.scenarios import PROCEDURAL_LEVELS, SHIPPED_SCENARIOS
+from sur_gym.scenarios import (
+    MULTI_LEVELS,
+    PROCEDURAL_LEVELS,
+    SHIPPED_MULTI_SCENARIOS,
+    SHIPPED_SCENARIOS,
+    ScenarioError,
+)
 
 log = logging.getLogger("sur-eval")
 
@@ -68,20 +88,20 @@ def _csv(text: str) -> list[str]:
     return [t.strip() for t in text.split(",") if t.strip()]
 
 
-def _add_backend_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--workers", type=_workers, default=2,
-                   help="parallel worker processes (default 2; 1 runs in this process)")
-    p.add_argument("--backend", choices=("process", "ray"), default="process",
-                   help="local process pool (default) or a Ray cluster (extra [ray])")
-    p.add_argument("--address", default=None,
-                   help="Ray cluster address (e.g. auto, ray://host:10001); default: a "
-                        "local Ray with --workers CPUs")
+def _add_backend_args(p: argparse.ArgumentParser, jobs: str) -> None:
+    p.add_argument("--workers", type=_workers, default=None,
+                   help=f"{jobs} in parallel (1 runs in this process); default: 1 for a "
+                        "small run, where starting workers would cost more than it saves, "
+                        "else this machine's cores (with --address: the cluster's CPUs)")
+    p.add_argument("--backend", type=backend_arg, default="local", metavar=BACKEND_METAVAR,
+                   help=BACKEND_HELP)
+    p.add_argument("--address", default=None, help=ADDRESS_HELP)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--env-id", choices=ENV_IDS, default=LATEST_ENV_ID,
-                   help=f"the env the episodes run on (default {LATEST_ENV_ID}; episode "
-                        "metrics are the same on every version, which differ in reward only)")
+                   help="the env the episodes run on (episode metrics are the same on "
+                        "every version, which differ in reward only)")
     p.add_argument("--resamples", type=_resamples, default=stats.N_RESAMPLES,
-                   help=f"bootstrap resamples (default {stats.N_RESAMPLES})")
+                   help="bootstrap resamples")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -97,31 +117,31 @@ def build_parser() -> argparse.ArgumentParser:
                      help="suite name (paper, procedural-easy, ...), suite file, scenario "
                           "name or scenario file")
     run.add_argument("--episodes", type=_episodes, default=10,
-                     help="episodes per scenario and seed group (default 10)")
-    run.add_argument("--seed", type=_non_negative, default=0,
-                     help="first episode seed (default 0)")
+                     help="episodes per scenario and seed group")
+    run.add_argument("--seed", type=_non_negative, default=0, help="first episode seed")
     run.add_argument("--seeds", type=_seed_groups, default=1,
-                     help="seed groups K: group g uses seeds SEED + 1000 g + 0..N-1 "
-                          "(default 1)")
+                     help="seed groups K: group g uses seeds SEED + 1000 g + 0..N-1")
     run.add_argument("--out", type=Path, default=None, help="results JSON (sur-eval/1)")
+    run.add_argument("--json", action="store_true",
+                     help="write the results JSON to stdout, and nothing else (tables and "
+                          "messages go to stderr)")
     run.add_argument("--trajectories", choices=("none", "first", "all"), default="first",
-                     help="trajectories kept in the file for figures (default: the first "
+                     help="trajectories kept in the file for figures (first: the first "
                           "episode of each scenario)")
     run.add_argument("--trust-model", action="store_true",
                      help="allow model files that unpickle code (SB3 .zip)")
     run.add_argument("--video", type=Path, default=None, metavar="DIR",
                      help="also write an animation of every episode into DIR")
-    run.add_argument("--video-format", choices=("gif", "mp4"), default="gif",
-                     help="gif (Pillow, default) or mp4 (needs ffmpeg)")
+    run.add_argument("--video-format", choices=VIDEO_FORMATS, default="gif",
+                     help="gif (Pillow) or mp4 (H.264 through imageio-ffmpeg's ffmpeg)")
     run.add_argument("--video-frames", type=_frames, default=100,
-                     help="at most this many frames per animation (default 100)")
-    _add_backend_args(run)
+                     help="at most this many frames per animation")
+    _add_backend_args(run, "jobs")
 
     lb = sub.add_parser("leaderboard", help="every baseline and shipped agent on the "
                                             "standard suites")
     lb.add_argument("--full", action="store_true",
-                    help="full protocol: 5 seed groups x 10 episodes (default: reduced, "
-                         "2 x 5)")
+                    help="full protocol: 5 seed groups x 10 episodes (else reduced, 2 x 5)")
     lb.add_argument("--seeds", type=_seed_groups, default=None,
                     help="override the seed groups")
     lb.add_argument("--episodes", type=_episodes, default=None,
@@ -131,41 +151,88 @@ def build_parser() -> argparse.ArgumentParser:
     lb.add_argument("--suites", type=_csv, default=None,
                     help="comma-separated suites (default: paper and procedural-*)")
     lb.add_argument("--out-dir", type=Path, default=Path("reports"),
-                    help="where leaderboard.{md,json,html} go (default reports/)")
+                    help="where leaderboard.{md,json,html} go")
     lb.add_argument("--from", dest="from_file", type=Path, default=None,
                     help="re-render the reports from an existing leaderboard.json")
     lb.add_argument("--no-figures", action="store_true", help="HTML without figures")
-    _add_backend_args(lb)
+    _add_backend_args(lb, "jobs")
 
     cmp_ = sub.add_parser("compare", help="differences B - A per metric with 95 %% CIs")
     cmp_.add_argument("a", type=Path, help="results file A (sur-eval/1)")
     cmp_.add_argument("b", type=Path, help="results file B (sur-eval/1)")
     cmp_.add_argument("--statistic", choices=("iqm", "mean"), default="iqm",
-                      help="compare IQMs (default) or means; success always as rates")
+                      help="compare IQMs or means; success always as rates")
     cmp_.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    cmp_.add_argument("--resamples", type=_resamples, default=stats.N_RESAMPLES)
+    cmp_.add_argument("--resamples", type=_resamples, default=stats.N_RESAMPLES,
+                      help="bootstrap resamples")
+
+    plot = sub.add_parser("plot", help="trajectories (3-D, top and side views) and path "
+                                       "error over time of several results files, overlaid")
+    plot.add_argument("results", type=Path, nargs="+", metavar="RESULTS.json",
+                      help="results files (sur-eval/1) with recorded trajectories")
+    plot.add_argument("--out", type=Path, required=True, metavar="FIG.png",
+                      help="the figure (PNG)")
+    plot.add_argument("--scenario", default=None,
+                      help="the scenario drawn (default: the first one recorded in every "
+                           "file)")
+    plot.add_argument("--dpi", type=at_least(20, 600), default=100, help="PNG resolution")
 
     sub.add_parser("list", help="suites, scenarios, policies and agents")
     return parser
 
 
 # ----- output helpers --------------------------------------------------------------------
+_COLUMN_EXTRA = 3  # a rich column's padding and its border
+
+
+def results_tables(results, width: int) -> list[Table]:
+    """Per-scenario and overall aggregates of a results file, one row per metric and one
+    column per scenario (each cell its value over its interval), split into as many
+    tables as it takes to fit ``width`` characters: no header or interval is cut."""
+    columns = list(results.per_scenario.items())
+    if len(columns) > 1:
+        columns.append(("all", results.aggregate))
+    labels = ["episodes", *[tables.header(c) for c in tables.COLUMNS]]
+    cells = {name: [str(agg.episodes), *["\n".join(p for p in tables.cell_parts(agg, c) if p)
+                                         for c in tables.COLUMNS]]
+             for name, agg in columns}
+
+    def col_width(name: str) -> int:
+        return max(len(line) for text in [name, *cells[name]] for line in text.split("\n"))
+
+    room = width - (max(map(len, labels)) + _COLUMN_EXTRA + 1)
+    groups: list[list[str]] = [[]]
+    used = 0
+    for name, _ in columns:
+        need = col_width(name) + _COLUMN_EXTRA
+        if groups[-1] and used + need > room:
+            groups.append([])
+            used = 0
+        groups[-1].append(name)
+        used += need
+    out = []
+    for k, names in enumerate(groups):
+        title = f"{results.policy} on {results.scenario}"
+        if len(groups) > 1:
+            title += f" ({k + 1}/{len(groups)})"
+        t = Table(title=title, title_justify="left")
+        t.add_column("metric", no_wrap=True)
+        for name in names:
+            t.add_column(name, justify="right", no_wrap=True)
+        for i, label in enumerate(labels):
+            t.add_row(label, *[cells[name][i] for name in names])
+        out.append(t)
+    return out
+
+
 def print_results_table(console: Console, results) -> None:
-    """Per-scenario and overall aggregates of a results file."""
-    t = Table(title=f"{results.policy} on {results.scenario}", title_justify="left")
-    t.add_column("scenario")
-    t.add_column("eps", justify="right")
-    for c in tables.COLUMNS:
-        t.add_column(tables.header(c), justify="right")
-    rows = list(results.per_scenario.items())
-    if len(rows) > 1:
-        rows.append(("all (two-stage)", results.aggregate))
-    for name, agg in rows:
-        t.add_row(name, str(agg.episodes), *[tables.cell(agg, c) for c in tables.COLUMNS])
-    console.print(t)
-    console.print("cells: IQM [95 % CI] (collisions: mean); success: % [95 % CI: Wilson "
-                  "within a scenario, scenarios then episodes resampled over several]; "
-                  "length, time and max error over successful episodes", style="dim")
+    """Per-scenario and overall aggregates of a results file (:func:`results_tables`)."""
+    for t in results_tables(results, console.width):
+        console.print(t)
+    console.print("cells: IQM over [95 % CI] (collisions: mean); success: % [95 % CI: "
+                  "Wilson within a scenario; over several (all), scenarios then episodes "
+                  "resampled]; length, time and max error over successful episodes",
+                  style="dim")
 
 
 # ----- commands --------------------------------------------------------------------------
@@ -174,15 +241,46 @@ def _check_backend(args: argparse.Namespace) -> None:
         raise UsageError("--address is for --backend ray")
 
 
-def cmd_run(args: argparse.Namespace, console: Console) -> int:
+def driver_side(spec: str) -> str:
+    """A ``--policy`` that names a file or folder, as an absolute path: the workers (Ray's
+    above all) run in other folders. Names and import specs are left as they are."""
+    if spec not in known_names() and Path(spec).exists():
+        return str(Path(spec).resolve())
+    return spec
 
+
+@contextlib.contextmanager
+def backend_session(args: argparse.Namespace):
+    """With ``--backend ray --address``: the cluster, joined once for the whole command,
+    and its CPU count (the default ``--workers``); otherwise nothing (yields None)."""
+    if args.backend != "ray" or not args.address:
+        yield None
+        return
+    with ray_session(1, args.address) as ray:
+        yield max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+
+def cmd_run(args: argparse.Namespace, console: Console) -> int:
     _check_backend(args)
+    with backend_session(args) as cluster_cpus:
+        return _run(args, console, cluster_cpus)
+
+
+def _run(args: argparse.Namespace, console: Console, cluster_cpus: int | None) -> int:
+    policy_spec = driver_side(args.policy)
     try:
         suite = resolve(args.scenario)
-        load_policy(args.policy, trust=args.trust_model)  # fail fast on a bad name or file
-        jobs = plan(args.policy, suite, args.episodes, args.seed, args.seeds,
-                    args.trust_model, args.trajectories, min_jobs=args.workers,
-                    env_id=args.env_id)
+        load_policy(policy_spec, trust=args.trust_model)  # fail fast on a bad name or file
+
+        def jobs_for(workers: int):
+            return plan(policy_spec, suite, args.episodes, args.seed, args.seeds,
+                        args.trust_model, args.trajectories, min_jobs=workers,
+                        env_id=args.env_id)
+
+        workers = args.workers or cluster_cpus
+        if workers is None:  # as many as the work is worth (eval.backends.auto_workers)
+            workers = auto_workers(sum(job.cost for job in jobs_for(1)))
+        jobs = jobs_for(workers)
         # every output path is checked before the evaluation, not after it
         if args.out:
             check_output_file(args.out, "--out")
@@ -191,11 +289,11 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
     except (SuiteError, PolicyError, ValueError) as e:
         raise UsageError(str(e)) from None
     start = time.perf_counter()
-    results = list(execute(jobs, args.backend, args.workers, args.address,
+    results = list(execute(jobs, args.backend, workers, args.address,
                            not args.no_progress, desc=f"{args.policy} on {suite.name}"))
     wall = time.perf_counter() - start
     settings = {"policy": args.policy, "scenario": args.scenario, "episodes": args.episodes,
-                "seed": args.seed, "seed_groups": args.seeds, "workers": args.workers,
+                "seed": args.seed, "seed_groups": args.seeds, "workers": workers,
                 "backend": args.backend, "address": args.address,
                 "trajectories": args.trajectories, "n_resamples": args.resamples,
                 "env_id": args.env_id, "command": meta.command_line()}
@@ -205,11 +303,14 @@ def cmd_run(args: argparse.Namespace, console: Console) -> int:
                    args.resamples)
     print_results_table(console, out)
     n_eps = len(out.episodes)
-    console.print(f"{n_eps} episodes in {wall:.1f} s ({args.workers} workers, "
-                  f"{args.backend})", style="dim")
+    console.print(f"{n_eps} episodes in {wall:.1f} s ({workers} "
+                  f"worker{'s' if workers > 1 else ''}, {args.backend})", style="dim")
     if args.out:
         write_results(args.out, out)
         console.print(f"wrote {args.out}")
+    if args.json:
+        sys.stdout.write(dumps(out))
+        sys.stdout.flush()
     if args.video:
         write_videos(args, out, console)
     return 0
@@ -226,7 +327,11 @@ def write_videos(args: argparse.Namespace, results, console: Console) -> None:
         spec = spec_of.get(ep.scenario, ep.scenario)
         path = args.video / f"{safe}_{ep.scenario.replace('@', '-')}_seed{ep.seed}." \
                             f"{args.video_format}"
-        m = record_episode(policy, spec, ep.seed, path, args.video_frames, args.video_format)
+        try:
+            m = record_episode(policy, spec, ep.seed, path, args.video_frames,
+                               args.video_format)
+        except VideoError as e:
+            raise UsageError(str(e)) from None
         if m["time_s"] != ep.time_s or m["success"] != ep.success:
             log.warning("the video episode of %s seed %d differs from the batched one "
                         "(time %.1f vs %.1f s): the policy is not deterministic per robot",
@@ -235,10 +340,16 @@ def write_videos(args: argparse.Namespace, results, console: Console) -> None:
 
 
 def cmd_leaderboard(args: argparse.Namespace, console: Console) -> int:
+    _check_backend(args)
+    with backend_session(args) as cluster_cpus:
+        return _leaderboard(args, console, cluster_cpus)
+
+
+def _leaderboard(args: argparse.Namespace, console: Console, cluster_cpus: int | None) -> int:
     import dataclasses
 
-
-    _check_backend(args)
+    # the leaderboard is never a small run: every core (or the cluster's CPUs)
+    workers = args.workers or cluster_cpus or usable_cores()
     try:
         check_output_folder(args.out_dir, "--out-dir")
     except OutputPathError as e:
@@ -256,7 +367,7 @@ def cmd_leaderboard(args: argparse.Namespace, console: Console) -> int:
                                            episodes=args.episodes or protocol.episodes)
         try:
             lb = run_leaderboard(protocol, args.policies, args.suites or STANDARD_SUITES,
-                                 args.workers, args.backend, args.address,
+                                 workers, args.backend, args.address,
                                  not args.no_progress, args.resamples,
                                  settings={"env_id": args.env_id}, env_id=args.env_id)
         except (SuiteError, PolicyError, ValueError) as e:
@@ -284,9 +395,11 @@ def cmd_compare(args: argparse.Namespace, console: Console) -> int:
     if args.json:
         print(json.dumps(as_json(c), indent=1))
         return 0
-    t = Table(title=f"B - A   A: {c.a_label}   B: {c.b_label}", title_justify="left")
+    t = Table(title=f"B - A   A: {c.a_label}   B: {c.b_label}", title_justify="left",
+              show_edge=False)  # 100 columns hold it whole
     for col in ("metric", "stat", "A", "B", "B - A", "95 % CI", "verdict"):
-        t.add_column(col, justify="left" if col in ("metric", "verdict") else "right")
+        t.add_column(col, justify="left" if col in ("metric", "verdict") else "right",
+                     no_wrap=True)
     for row in as_table_rows(c):
         style = {"B better": "green", "B worse": "red"}.get(row[-1])
         t.add_row(*row, style=style)
@@ -298,28 +411,50 @@ def cmd_compare(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
-def cmd_list(args: argparse.Namespace, console: Console) -> int:
+def cmd_plot(args: argparse.Namespace, console: Console) -> int:
+    try:
+        check_output_file(args.out, "--out")
+        loaded = plots.labelled([(str(p), read_results(p)) for p in args.results])
+        fig, scenario = plots.results_figure(loaded, args.scenario)
+    except (ResultsError, OutputPathError, plots.PlotError, ScenarioError) as e:
+        raise UsageError(str(e)) from None
+    with atomic_open(args.out, "wb") as f:  # no half-written figure
+        f.write(plots.png_bytes(fig, dpi=args.dpi))
+    console.print(f"wrote {args.out} ({scenario}: {', '.join(loaded)})")
+    return 0
 
+
+def cmd_list(args: argparse.Namespace, console: Console) -> int:
     for name in available_suites():
         s = load_suite(name)
         console.print(f"suite {name}: {len(s.names)} scenarios ({', '.join(s.names[:3])}"
                       f"{', ...' if len(s.names) > 3 else ''})")
     console.print(f"scenarios: {', '.join(SHIPPED_SCENARIOS)}; procedural-<level>@<seed> "
                   f"with level {', '.join(PROCEDURAL_LEVELS)}; or a scenario file")
+    console.print(f"multi-robot scenarios (the PettingZoo env, docs/multi.md; not for "
+                  f"sur-eval run): {', '.join(SHIPPED_MULTI_SCENARIOS)}; "
+                  f"procedural-multi[<robots>]-<level>[@<seed>] with level "
+                  f"{', '.join(MULTI_LEVELS)}")
     console.print(f"baselines: {', '.join(discover_baselines()) or '(none)'}")
     console.print(agents_status())
     return 0
 
 
 COMMANDS = {"run": cmd_run, "leaderboard": cmd_leaderboard, "compare": cmd_compare,
-            "list": cmd_list}
+            "plot": cmd_plot, "list": cmd_list}
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+    # before parsing: --backend's deprecated alias warns while it is parsed
+    logging.basicConfig(level=logging.INFO if argv_verbose(argv) else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
-    console = Console() if sys.stdout.isatty() else Console(width=200)
+    args = build_parser().parse_args(argv)
+    # --json: stdout holds the results alone; the width: COLUMNS, else the terminal's,
+    # else (a pipe) wide enough for one table
+    to_stderr = bool(getattr(args, "json", False))
+    stream = sys.stderr if to_stderr else sys.stdout
+    wide = not stream.isatty() and "COLUMNS" not in os.environ
+    console = Console(stderr=to_stderr, width=200 if wide else None)
     try:
         with sigterm_as_interrupt():  # kill unwinds like Ctrl-C: worker pools end
             return COMMANDS[args.command](args, console)
@@ -332,6 +467,10 @@ def main(argv: list[str] | None = None) -> int:
     except BackendError as e:
         print(f"sur-eval {args.command}: error: {e}", file=sys.stderr)
         return 1
+
+
+def argv_verbose(argv: list[str] | None) -> bool:
+    return any(a in ("-v", "--verbose") for a in (sys.argv[1:] if argv is None else argv))
 
 
 if __name__ == "__main__":

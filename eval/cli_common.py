@@ -1,7 +1,8 @@
 """What the project's command lines share (``sur-eval``, ``sur-demo``, ``sur-train``).
 
 - Exit status 2 and one line for bad input: :class:`OneLineParser` (argparse without
-  the usage block) and the checks below; 130 and one line when interrupted.
+  the usage block; ``--help`` shows every option's default) and the checks below; 130
+  and one line when interrupted.
 - Output paths checked before any work (:func:`check_output_file`,
   :func:`check_output_folder`): a long evaluation or a training run must not end in
   "cannot write there". Each check makes the folder the output will go to (as the writer
@@ -9,6 +10,8 @@
   writer would meet.
 - SIGTERM unwinds like Ctrl-C (:func:`sigterm_as_interrupt`), so that ``kill`` gets the
   same clean end as a keyboard interrupt.
+- One ``--backend`` (``local`` or ``ray``, :func:`backend_arg`) and ``--address`` in
+  both ``sur-eval`` and ``sur-train``.
 """
 
 from __future__ import annotations
@@ -22,13 +25,32 @@ import threading
 from collections.abc import Iterator
 from pathlib import Path
 
+from eval.backends import BACKENDS, DEPRECATED_BACKENDS, backend_name
+
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
 
 
+class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` names each option's default, except where there is none to name (a
+    required option, a flag that is off, an unset option) or the help says it."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        nothing = action.default is None or action.default is False  # (0 is a default)
+        if nothing or action.default == argparse.SUPPRESS or "default" in text:
+            return text
+        return super()._get_help_string(action)
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse whose errors are one line, ``prog: error: message`` (exit status 2):
-    the usage block is for ``--help``."""
+    the usage block is for ``--help``, which shows every option's default (its
+    subcommands' parsers are of this class too)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", DefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see --help)\n")
@@ -49,6 +71,25 @@ def at_least(minimum: int, maximum: int | None = None):
             raise argparse.ArgumentTypeError(f"must be at most {maximum}, got {value}")
         return value
     return whole_number
+
+
+def backend_arg(text: str) -> str:
+    """An argparse ``type`` for ``--backend``: ``local`` or ``ray`` (``process``, a
+    deprecated alias of ``local``, with a warning)."""
+    try:
+        return backend_name(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+BACKEND_METAVAR = "{" + ",".join(BACKENDS) + "}"
+BACKEND_HELP = ("local: this process, or a pool of local processes with several workers; "
+                "ray: a private local Ray instance, or the cluster at --address (extra "
+                f"[ray]); {', '.join(DEPRECATED_BACKENDS)}: deprecated alias of local")
+ADDRESS_HELP = ("Ray cluster to join: auto (RAY_ADDRESS, else the latest `ray start` on "
+                "this machine), host:port or ray://host:10001; unset: a private local Ray "
+                "with --workers CPUs. Paths are made absolute here: on a cluster of "
+                "several machines they must be on storage every machine sees")
 
 
 def _raise_interrupt(signum, frame):

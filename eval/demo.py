@@ -21,6 +21,7 @@ from eval.cli_common import (
 )
 from eval.metrics import Trajectory, episode_metrics
 from policies import PolicyError, load_policy
+from sur_gym.registration import LATEST_ENV_ID
 from sur_gym.scenarios import ScenarioError
 
 
@@ -28,7 +29,9 @@ def run_demo(policy_name: str, scenario: str, seed: int, out_dir: Path) -> dict:
     import baselines  # noqa: F401  (registers the baselines)
 
     policy = load_policy(policy_name)
-    env = gym.make("SUR-Obstacles-v0", scenario=scenario, render_mode="rgb_array")
+    # the latest id: the episode metrics are the same on every version (they differ in
+    # reward only), and v0 prints Gymnasium's "out of date" warning
+    env = gym.make(LATEST_ENV_ID, scenario=scenario, render_mode="rgb_array")
     obs, info = env.reset(seed=seed)
     scene = env.unwrapped.scenario
     traj = Trajectory.start(scene, info)
@@ -52,10 +55,12 @@ def run_demo(policy_name: str, scenario: str, seed: int, out_dir: Path) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(prog="sur-demo", description=__doc__.splitlines()[0])
-    parser.add_argument("--policy", default="smc-apf")
-    parser.add_argument("--scenario", default="table3")
-    parser.add_argument("--seed", type=at_least(0), default=0)
-    parser.add_argument("--out", type=Path, default=Path("out"))
+    parser.add_argument("--policy", default="smc-apf",
+                        help="baseline name, shipped agent or exported agent folder")
+    parser.add_argument("--scenario", default="table3", help="scenario name or file")
+    parser.add_argument("--seed", type=at_least(0), default=0, help="episode seed")
+    parser.add_argument("--out", type=Path, default=Path("out"),
+                        help="folder of the trajectory plot")
     args = parser.parse_args(argv)
     try:
         with sigterm_as_interrupt():

@@ -7,25 +7,28 @@
 - :func:`error_figure`: like Fig. 16, the distance from the reference path over time per
   policy, with the paper's 5 cm tracking bound, and below it when an obstacle was within
   the activation radius.
+- :func:`results_figure`: both, one above the other, for the first episode of one
+  scenario in each of several results files (``sur-eval plot``).
 
 Figures are ``matplotlib.figure.Figure`` objects on the Agg canvas (no pyplot state, no
-display); the data come from :class:`eval.results.TrajectoryRecord` s (positions and the
-error series of :func:`eval.metrics.error_series`).
+display), or drawn into a given (sub)figure (``into``); the data come from
+:class:`eval.results.TrajectoryRecord` s (positions and the error series of
+:func:`eval.metrics.error_series`).
 """
 
 from __future__ import annotations
 
 import io
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+from matplotlib.figure import Figure, FigureBase
 from matplotlib.patches import Circle, Rectangle
 from matplotlib.ticker import MaxNLocator
 
-from eval.results import TrajectoryRecord
-from sur_gym.scenarios import CylinderObstacle, PoolBounds, Scenario
+from eval.results import ResultsFile, TrajectoryRecord
+from sur_gym.scenarios import CylinderObstacle, PoolBounds, Scenario, load_scenario
 
 # policies: none of the scene's colours (reference green, static red, moving orange)
 COLOURS = ("tab:blue", "tab:purple", "tab:brown", "tab:pink", "tab:cyan", "tab:olive",
@@ -111,12 +114,21 @@ def _equal_3d(ax, point_sets, pad_m: float = 0.3, min_share: float = 0.35) -> No
         axis.set_major_locator(MaxNLocator(4))
 
 
+TRAJECTORY_SIZE_IN = (13.5, 4.2)
+
+
+def error_size_in(n_trajectories: int) -> tuple[float, float]:
+    return 9.0, 3.4 + 0.22 * n_trajectories
+
+
 def trajectory_figure(scene: Scenario, trajs: Mapping[str, TrajectoryRecord],
-                      colours: Mapping[str, str] | None = None, title: str = "") -> Figure:
-    """3-D, top and side views of ``trajs`` (label -> trajectory) in ``scene``."""
+                      colours: Mapping[str, str] | None = None, title: str = "",
+                      into: FigureBase | None = None) -> FigureBase:
+    """3-D, top and side views of ``trajs`` (label -> trajectory) in ``scene`` (a new
+    figure, or drawn into ``into``)."""
     colours = dict(colours or colour_map(trajs))
     t_end = max([t.time_s[-1] for t in trajs.values()] or [scene.time_limit_s])
-    fig = Figure(figsize=(13.5, 4.2))
+    fig = into if into is not None else Figure(figsize=TRAJECTORY_SIZE_IN)
     ax3 = fig.add_subplot(1, 3, 1, projection="3d")
     wps = scene.path_array(0)
     ax3.plot(wps[:, 0], wps[:, 1], wps[:, 2], "--", color="tab:green", lw=1.4,
@@ -162,11 +174,13 @@ def trajectory_figure(scene: Scenario, trajs: Mapping[str, TrajectoryRecord],
 
 
 def error_figure(trajs: Mapping[str, TrajectoryRecord],
-                 colours: Mapping[str, str] | None = None, title: str = "") -> Figure:
+                 colours: Mapping[str, str] | None = None, title: str = "",
+                 into: FigureBase | None = None) -> FigureBase:
     """Distance from the reference path (cm) over time (s) for each trajectory, and below
-    it one bar per trajectory showing when an obstacle was within the activation radius."""
+    it one bar per trajectory showing when an obstacle was within the activation radius
+    (a new figure, or drawn into ``into``)."""
     colours = dict(colours or colour_map(trajs))
-    fig = Figure(figsize=(9.0, 3.4 + 0.22 * len(trajs)))
+    fig = into if into is not None else Figure(figsize=error_size_in(len(trajs)))
     grid = fig.add_gridspec(2, 1, height_ratios=[4.0, 0.5 + 0.3 * len(trajs)], hspace=0.08)
     ax = fig.add_subplot(grid[0])
     strip = fig.add_subplot(grid[1], sharex=ax)
@@ -193,3 +207,71 @@ def error_figure(trajs: Mapping[str, TrajectoryRecord],
     strip.grid(alpha=0.3, axis="x")
     fig.subplots_adjust(left=0.12, right=0.98, top=0.92, bottom=0.12)
     return fig
+
+
+class PlotError(ValueError):
+    """Results files that cannot be drawn together (no common recorded trajectory)."""
+
+
+def labelled(results: Sequence[tuple[str, ResultsFile]]) -> dict[str, ResultsFile]:
+    """Each ``(source, results)`` under its policy's name, or ``policy (source)`` where two
+    files hold the same policy."""
+    counts: dict[str, int] = {}
+    for _, r in results:
+        counts[r.policy] = counts.get(r.policy, 0) + 1
+    out: dict[str, ResultsFile] = {}
+    for source, r in results:
+        label = r.policy if counts[r.policy] == 1 else f"{r.policy} ({source})"
+        while label in out:  # the same file twice
+            label += "'"
+        out[label] = r
+    return out
+
+
+def common_scenario(results: Mapping[str, ResultsFile], scenario: str | None = None) -> str:
+    """``scenario`` if every file recorded a trajectory there, else (``None``) the first
+    such scenario of the first file; :class:`PlotError` saying what is missing."""
+    recorded = {label: list(dict.fromkeys(t.scenario for t in r.trajectories))
+                for label, r in results.items()}
+    empty = [label for label, names in recorded.items() if not names]
+    if empty:
+        raise PlotError(f"no trajectories recorded in {', '.join(empty)} (written with "
+                        "--trajectories none?): run sur-eval run with --trajectories "
+                        "first or all")
+    if scenario is not None:
+        missing = [label for label, names in recorded.items() if scenario not in names]
+        if missing:
+            raise PlotError(f"no trajectory of scenario {scenario!r} in {', '.join(missing)}"
+                            f"; recorded: " + "; ".join(f"{k}: {', '.join(v)}"
+                                                       for k, v in recorded.items()))
+        return scenario
+    first = next(iter(recorded.values()))
+    for name in first:
+        if all(name in names for names in recorded.values()):
+            return name
+    raise PlotError("the files have no scenario with a recorded trajectory in common: "
+                    + "; ".join(f"{k}: {', '.join(v)}" for k, v in recorded.items()))
+
+
+def results_figure(results: Mapping[str, ResultsFile], scenario: str | None = None
+                   ) -> tuple[Figure, str]:
+    """The trajectories (3-D, top and side views, with the scene's obstacles) and the path
+    error over time of the first recorded episode of ``scenario`` (default: see
+    :func:`common_scenario`) in every results file, overlaid; label -> results. Returns
+    the figure and the scenario drawn."""
+    name = common_scenario(results, scenario)
+    trajs = {}
+    for label, r in results.items():
+        mine = [t for t in r.trajectories if t.scenario == name]
+        trajs[label] = min(mine, key=lambda t: t.seed)
+    scene_data = next(r.scenes[name] for r in results.values() if name in r.scenes)
+    scene = load_scenario(scene_data)
+    colours = colour_map(trajs)
+    width, top_h = TRAJECTORY_SIZE_IN
+    bottom_h = error_size_in(len(trajs))[1]
+    fig = Figure(figsize=(width, top_h + bottom_h))
+    top, bottom = fig.subfigures(2, 1, height_ratios=[top_h, bottom_h])
+    seeds = ", ".join(sorted({str(t.seed) for t in trajs.values()}))
+    trajectory_figure(scene, trajs, colours, f"{name}: trajectories (seed {seeds})", into=top)
+    error_figure(trajs, colours, into=bottom)
+    return fig, name

@@ -4,15 +4,19 @@ An episode is re-run on a single ``gym.make("SUR-Obstacles-v0",
 render_mode="rgb_array")`` with the same seed (the single env reproduces a vector sub-env
 bit for bit), rendering every k-th step so that at most ``max_frames`` frames are drawn
 (one frame costs about 0.25 s of matplotlib drawing; the episode is played once undrawn
-first to learn k). Written as an animated GIF with Pillow; as MP4 instead when
-``fmt="mp4"`` and ``ffmpeg`` is on the PATH. Playback is real time.
+first to learn k). Written as an animated GIF with Pillow, or as an H.264 MP4
+(``fmt="mp4"``) through imageio-ffmpeg, whose wheel carries its own ffmpeg (the extra
+``[video]``; no system ffmpeg needed). Playback is real time.
+
+Gymnasium's own ``gymnasium.wrappers.RecordVideo`` works on these envs too
+(``render_mode="rgb_array"``), but needs moviepy (``pip install moviepy``, not a
+dependency here: it pins an older Pillow); :func:`write_mp4` writes the frames of
+``gymnasium.wrappers.RenderCollection`` without it (docs/evaluation.md).
 """
 
 from __future__ import annotations
 
 import math
-import shutil
-import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -28,8 +32,17 @@ DEFAULT_MAX_FRAMES = 100
 VIDEO_FORMATS = ("gif", "mp4")
 
 
-def ffmpeg_available() -> bool:
-    return shutil.which("ffmpeg") is not None
+class VideoError(RuntimeError):
+    """A video that cannot be written (MP4 without imageio-ffmpeg)."""
+
+
+def _imageio_ffmpeg():
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise VideoError("MP4 needs imageio-ffmpeg (its wheel carries ffmpeg): pip install "
+                         "-e '.[video]', or use --video-format gif") from None
+    return imageio_ffmpeg
 
 
 def _play(policy, env, seed: int, every: int | None) -> tuple[list[np.ndarray], Trajectory]:
@@ -79,16 +92,25 @@ def write_gif(frames: list[np.ndarray], frame_s: float, path: Path) -> Path:
     return path
 
 
-def write_mp4(frames: list[np.ndarray], frame_s: float, path: Path) -> Path:
+def write_mp4(frames: list[np.ndarray], frame_s: float, path: str | Path) -> Path:
+    """H.264 MP4 (yuv420p, plays everywhere) of RGB ``frames`` [h, w, 3] uint8 shown
+    ``frame_s`` apart, written atomically (a temporary file, then renamed)."""
+    ffmpeg = _imageio_ffmpeg()
+    path = Path(path)
     h, w = frames[0].shape[:2]
     tmp = path.with_name(f".{path.name}.tmp.mp4")
-    cmd = ["ffmpeg", "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
-           "-s", f"{w}x{h}", "-r", f"{1.0 / frame_s:.6g}", "-i", "-", "-pix_fmt", "yuv420p",
-           "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", str(tmp)]
+    # macro_block_size 2: yuv420p needs even sizes; others are scaled up by a pixel
+    writer = ffmpeg.write_frames(str(tmp), (w, h), fps=1.0 / frame_s, codec="libx264",
+                                 pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
+                                 macro_block_size=2, ffmpeg_log_level="error")
     try:
-        subprocess.run(cmd, input=b"".join(f.tobytes() for f in frames), check=True)
+        writer.send(None)  # starts ffmpeg
+        for frame in frames:
+            writer.send(np.ascontiguousarray(frame[..., :3], dtype=np.uint8))
+        writer.close()
         tmp.replace(path)
     finally:
+        writer.close()
         tmp.unlink(missing_ok=True)
     return path
 
@@ -98,8 +120,8 @@ def record_episode(policy, scenario: Any, seed: int, path: str | Path,
     """Render one episode to ``path``; returns its metrics."""
     if fmt not in VIDEO_FORMATS:
         raise ValueError(f"video format must be one of {VIDEO_FORMATS}, got {fmt!r}")
-    if fmt == "mp4" and not ffmpeg_available():
-        raise RuntimeError("MP4 needs ffmpeg on the PATH (apt-get install ffmpeg); use gif")
+    if fmt == "mp4":
+        _imageio_ffmpeg()  # before the episode is drawn
     frames, frame_s, metrics = render_episode(policy, scenario, seed, max_frames)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

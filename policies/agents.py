@@ -8,15 +8,21 @@ Two formats:
   (algorithm, architecture, sizes, SHA-256 of both files, training facts). Loading
   rebuilds the policy network from the card; a corrupt or mismatched file is a clear
   error.
-* **SB3 ``.zip`` files** (checkpoints, ``final_model.zip``): SB3 unpickles parts of them,
-  which can run code, so they load only with an explicit ``trust=True``
-  (``--trust-model`` on the command line).
+* **SB3 ``.zip`` files** (checkpoints, ``final_model.zip``, an RL Zoo run's
+  ``<env id>.zip``): SB3 unpickles parts of them, which can run code, so they load only
+  with an explicit ``trust=True`` (``--trust-model`` on the command line). Their
+  observation statistics are looked for where ``sur-train``, SB3's CheckpointCallback and
+  the RL Zoo put them (:func:`statistics_candidates`); a model that loads without any
+  gets a warning. An RL Zoo run folder (``logs/<algo>/<env id>_<n>/``) loads as its
+  ``<env id>.zip``.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import re
+import warnings
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -356,10 +362,49 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
                      residual=residual.model_dump() if residual is not None else None)
 
 
+_ZOO_RUN = re.compile(r"^(?P<env_id>.+)_(?P<exp_id>\d+)$")
+
+
+def zoo_env_id(folder: Path) -> str | None:
+    """The env id of an RL Zoo run folder ``<env id>_<n>`` (rl_zoo3's ``logs/<algo>/``
+    layout: the model ``<env id>.zip``, its statistics in ``<env id>/vecnormalize.pkl``),
+    or None if ``folder`` is not one."""
+    match = _ZOO_RUN.match(folder.name)
+    if match and (folder / f"{match['env_id']}.zip").is_file():
+        return match["env_id"]
+    return None
+
+
+def statistics_candidates(model_zip: Path) -> list[Path]:
+    """Where the VecNormalize statistics of an SB3 ``model_zip`` may be, first match
+    wins: a checkpoint's own (SB3's CheckpointCallback: ``<prefix>_vecnormalize_<n>_steps
+    .pkl`` beside ``<prefix>_<n>_steps.zip``), ``vecnormalize.pkl`` beside it
+    (``sur-train``'s run folder), ``<stem>/vecnormalize.pkl`` (the RL Zoo's
+    ``<env id>.zip`` with ``<env id>/``), and in an RL Zoo run folder
+    ``<env id>/vecnormalize.pkl`` (for its ``best_model.zip`` and checkpoints, as
+    rl_zoo3's enjoy.py reads them)."""
+    folder, stem = model_zip.parent, model_zip.stem
+    out = []
+    checkpoint = re.match(r"^(?P<prefix>.*)_(?P<steps>\d+)_steps$", stem)
+    if checkpoint:
+        out.append(folder / f"{checkpoint['prefix']}_vecnormalize_{checkpoint['steps']}"
+                            "_steps.pkl")
+    out += [folder / "vecnormalize.pkl", folder / stem / "vecnormalize.pkl"]
+    env_id = zoo_env_id(folder)
+    if env_id is not None:
+        out.append(folder / env_id / "vecnormalize.pkl")
+    return list(dict.fromkeys(out))
+
+
 def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
-    """An exported agent folder, or an SB3 ``.zip`` (only with ``trust=True``; its
-    VecNormalize statistics are read from ``vecnormalize.pkl`` beside it if present)."""
+    """An exported agent folder, an RL Zoo run folder, or an SB3 ``.zip`` (the last two
+    only with ``trust=True``; VecNormalize statistics from :func:`statistics_candidates`,
+    a warning if there are none)."""
     path = Path(path)
+    if path.is_dir() and not (path / "card.json").is_file():
+        env_id = zoo_env_id(path)
+        if env_id is not None:  # an RL Zoo run: its final model
+            return load_agent_file(path / f"{env_id}.zip", trust=trust)
     if path.is_dir():
         return load_agent_dir(path)
     if not path.exists():
@@ -395,16 +440,23 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
         raise AgentLoadError(f"{path}: SB3 could not load it ({err})") from None
     mean = var = None
     clip, eps = 10.0, 1e-8
-    # beside final_model.zip: vecnormalize.pkl; beside a checkpoint model_<n>_steps.zip
-    # (SB3's CheckpointCallback): model_vecnormalize_<n>_steps.pkl
-    for candidate in (path.with_name(path.stem.replace("model_", "model_vecnormalize_", 1)
-                                     + ".pkl"),
-                      path.with_name("vecnormalize.pkl")):
-        if candidate.is_file():
-            with candidate.open("rb") as f:
+    candidates = statistics_candidates(path)
+    found = next((c for c in candidates if c.is_file()), None)
+    if found is None:
+        warnings.warn(f"{path}: no observation statistics (VecNormalize) found, looked "
+                      f"for {', '.join(str(c) for c in candidates)}: the model acts on raw "
+                      "observations, which is wrong if it was trained on normalised ones",
+                      UserWarning, stacklevel=2)
+    else:
+        try:
+            with found.open("rb") as f:
                 vn = pickle.load(f)  # trusted with the model
             mean, var, clip, eps = vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs, vn.epsilon
-            break
+        except Exception as err:  # a torn or foreign pickle
+            raise AgentLoadError(f"{found}: not readable VecNormalize statistics "
+                                 f"({type(err).__name__}: {err})") from None
+        if not vn.norm_obs:  # saved by a VecNormalize that left observations alone
+            mean = var = None
     memory = int(io.get("echo_memory", 0))
     residual = io.get("residual")
     # a stacked model's input is a whole number of single observations

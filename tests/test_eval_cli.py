@@ -1,16 +1,18 @@
-"""sur-eval end to end on tiny runs: run, seeds, suites, policies, compare, video, Ray."""
+"""sur-eval end to end on tiny runs: run, seeds, suites, policies, compare, plot, list,
+video, Ray (the cluster case: tests/test_ray_cluster.py), tables, help, default workers."""
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from rich.console import Console
 from test_eval_support import TEST_POLICY, synthetic_results
 
-from eval.cli import main
+from eval.backends import WORK_PER_WORKER_S, auto_workers
+from eval.cli import build_parser, main, print_results_table
 from eval.evaluate import episode_seeds, plan
 from eval.results import read_leaderboard, read_results, write_results
 from eval.suites import STANDARD_SUITES, SuiteError, available_suites, load_suite, resolve
@@ -187,7 +189,7 @@ def test_video(tmp_path):
 
 
 def test_ray_backend(tmp_path, monkeypatch, table3_run):
-    pytest.importorskip("ray", reason="Ray is not installed (optional extra [ray])")
+    # Ray is in the set-up (extra [ray]): no skip
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS_DIR),
                                                       os.environ.get("PYTHONPATH", "")]))
     out = tmp_path / "ray.json"
@@ -196,13 +198,21 @@ def test_ray_backend(tmp_path, monkeypatch, table3_run):
     assert read_results(out).episodes == table3_run.episodes
 
 
-@pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg not installed: MP4 "
-                    "videos need it (GIF works without)")
-def test_video_mp4(tmp_path):
+def test_video_mp4_without_a_system_ffmpeg(tmp_path, monkeypatch):
+    import imageio_ffmpeg
+
+    monkeypatch.setenv("PATH", str(tmp_path / "no-bin"))  # no ffmpeg on the PATH
     assert run_cli("--policy", TEST_POLICY, "--scenario", "table3", "--episodes", 1,
                    "--workers", 1, "--video", tmp_path, "--video-format", "mp4",
                    "--video-frames", 4) == 0
-    assert (tmp_path / f"{TEST_POLICY}_table3_seed0.mp4").stat().st_size > 1000
+    mp4 = tmp_path / f"{TEST_POLICY}_table3_seed0.mp4"
+    assert mp4.read_bytes()[4:8] == b"ftyp"  # an MP4 container
+    frames = imageio_ffmpeg.read_frames(str(mp4))
+    meta = next(frames)
+    assert meta["size"] == (960, 480) and meta["codec"] == "h264"
+    assert sum(1 for _ in frames) >= 3
+    frames.close()
+    assert not list(tmp_path.glob(".*.tmp.mp4"))
 
 
 def test_leaderboard_end_to_end_and_rerender(tmp_path, capsys):
@@ -241,3 +251,115 @@ def test_exported_agent_folder_runs_like_a_baseline(tmp_path):
     assert run_cli("--policy", folder, "--scenario", tmp_path / "short.json", "--episodes", 1,
                    "--workers", 1, "--out", out) == 0
     assert read_results(out).episodes[0].time_s == pytest.approx(3.0)
+
+
+# ----- --json, plot, list, tables, help, workers ---------------------------------------
+def test_run_json_writes_the_results_alone_to_stdout(tmp_path, capsys):
+    assert run_cli("--policy", TEST_POLICY, "--scenario", "table3", "--episodes", 2,
+                   "--workers", 1, "--json", "--out", tmp_path / "r.json") == 0
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)  # stdout is the JSON and nothing else
+    assert data["schema"] == "sur-eval/1" and len(data["episodes"]) == 2
+    assert data == json.loads((tmp_path / "r.json").read_text())
+    assert "Success (%)" in captured.err and "wrote" in captured.err  # the rest: stderr
+
+
+def test_plot_overlays_several_results_files(tmp_path, table3_run, capsys):
+    a = write_results(tmp_path / "a.json", table3_run)
+    b = write_results(tmp_path / "b.json", synthetic_results("other", episodes=3))
+    fig = tmp_path / "figs" / "fig.png"
+    assert main(["plot", str(a), str(b), "--out", str(fig), "--dpi", "40"]) == 0
+    from PIL import Image
+
+    with Image.open(fig) as im:
+        assert im.format == "PNG" and im.size[1] > im.size[0] / 2  # views above errors
+    assert f"table3: {TEST_POLICY}, other" in capsys.readouterr().out
+    none = tmp_path / "none.json"
+    assert run_cli("--policy", TEST_POLICY, "--scenario", "table3", "--episodes", 1,
+                   "--workers", 1, "--trajectories", "none", "--out", none) == 0
+    capsys.readouterr()
+    for args, problem in (([str(a), str(none)], "no trajectories recorded"),
+                          ([str(a), "--scenario", "case2_static"], "no trajectory of "
+                                                                    "scenario 'case2_static'"),
+                          ([str(tmp_path / "missing.json")], "missing.json")):
+        assert main(["plot", *args, "--out", str(tmp_path / "x.png")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert problem in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_list_names_the_multi_robot_scenarios(capsys):
+    from sur_gym.scenarios import SHIPPED_MULTI_SCENARIOS
+
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in SHIPPED_MULTI_SCENARIOS)
+    assert "procedural-multi" in out
+
+
+def test_results_tables_fit_100_columns_without_cutting_a_cell():
+    results = synthetic_results("a-policy-name", scenarios=("table3", "case1_tracking",
+                                                             "case2_static", "pool_tracking"),
+                                episodes=5)
+    console = Console(width=100, record=True, color_system=None)
+    print_results_table(console, results)
+    text = console.export_text()
+    assert max(map(len, text.splitlines())) <= 100
+    assert "…" not in text
+    from eval import tables
+
+    for column in tables.COLUMNS:
+        assert tables.header(column) in text
+        for agg in [*results.per_scenario.values(), results.aggregate]:
+            point, ci = tables.cell_parts(agg, column)
+            assert point in text and ci in text  # whole, on one line each
+    for name in [*results.per_scenario, "all"]:
+        assert name in text
+
+
+def test_compare_table_fits_100_columns(tmp_path):
+    a = write_results(tmp_path / "a.json", synthetic_results("A", episodes=6))
+    b = write_results(tmp_path / "b.json", synthetic_results("B", episodes=6, offset=0.2))
+    res = subprocess.run([sys.executable, "-m", "eval.cli", "compare", str(a), str(b),
+                          "--resamples", "200"], capture_output=True, text=True,
+                         env={**os.environ, "COLUMNS": "100"}, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert max(map(len, res.stdout.splitlines())) <= 100 and "…" not in res.stdout
+    assert "Max tracking error (cm)" in res.stdout and "no clear difference" in res.stdout
+
+
+def test_every_option_has_help_and_its_default_shown():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        for action in p._actions:
+            assert action.help, f"sur-eval {name} {action.option_strings}: no help"
+    text = sub.choices["run"].format_help()
+    assert "(default: 10)" in text and "(default: local)" in text
+
+
+def test_deprecated_backend_name_still_works_with_a_warning(tmp_path, caplog, table3_run):
+    out = tmp_path / "p.json"
+    assert run_cli("--policy", TEST_POLICY, "--scenario", "table3", "--episodes", 2,
+                   "--workers", 1, "--backend", "process", "--out", out) == 0
+    assert "--backend process is deprecated" in caplog.text and "local" in caplog.text
+    r = read_results(out)
+    assert r.meta.settings["backend"] == "local" and r.episodes == table3_run.episodes
+
+
+def test_default_workers_follow_the_work(tmp_path):
+    assert auto_workers(7_000, cores=2) == 1  # paper x 10 episodes: one process
+    assert auto_workers(WORK_PER_WORKER_S * 2, cores=2) == 2
+    assert auto_workers(WORK_PER_WORKER_S * 50, cores=4) == 4  # never above the cores
+    out = tmp_path / "r.json"
+    assert run_cli("--policy", TEST_POLICY, "--scenario", "table3", "--episodes", 2,
+                   "--out", out) == 0
+    assert read_results(out).meta.settings["workers"] == 1
+
+
+def test_an_unknown_backend_is_a_one_line_error(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", "--policy", TEST_POLICY, "--scenario", "table3", "--backend", "threads"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert "unknown backend 'threads'" in err and len(err.splitlines()) == 1

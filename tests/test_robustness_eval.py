@@ -231,6 +231,18 @@ def test_sur_demo_bad_input_exits_2_with_one_line(a_file, capsys, args, problem)
     assert code == 2 and problem in err and "Traceback" not in err
 
 
+def test_sur_demo_bad_input_is_one_line_on_stderr_as_a_user_sees_it(tmp_path):
+    import subprocess
+    import sys
+
+    res = subprocess.run([sys.executable, "-m", "eval.demo", "--scenario", "nope.yaml",
+                          "--out", str(tmp_path)], capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 2 and res.stdout == ""
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sur-demo: error: ") and "nope.yaml" in lines[0]
+
+
 @pytest.mark.parametrize("how", ["ctrl-c to the group", "sigterm to the parent"])
 def test_an_interrupted_evaluation_ends_with_one_line_and_exit_130(tmp_path, how):
     import subprocess

@@ -568,3 +568,64 @@ def test_a_keep_imitating_run_resumes_with_its_saved_labels(tmp_path, capsys):
     (run / "pretrain_labels.npz").unlink()
     assert train_main([*args, "--timesteps", "384", "--resume", "--trust-model"]) == 2
     assert "pretrain_labels.npz is missing" in capsys.readouterr().err
+
+
+# ----- a command that talks ------------------------------------------------------------
+def test_seeds_report_progress_and_end_with_the_run_folder_and_the_eval_command(
+        tmp_path, capsys, monkeypatch):
+    import shlex
+
+    from policies import load_policy
+    from train.cli import build_parser
+
+    monkeypatch.chdir(tmp_path)
+    config = small_config(tmp_path, "ppo")
+    assert train_main(["--algo", "ppo", "--hyperparams", config.name, "--out", "runs",
+                       "--timesteps", "256", "--eval-freq", "128", "--checkpoint-freq",
+                       "100000", "--seeds", "0", "1", "--workers", "1"]) == 0
+    captured = capsys.readouterr()
+    for seed in (0, 1):  # one line per seed now and then, the held-out evaluations too
+        assert f"[ppo seed {seed}] training: 0/256 steps" in captured.err
+        assert f"[ppo seed {seed}] 256/256 steps (100 %)" in captured.err
+        assert f"[ppo seed {seed}] held-out evaluation at 128 steps: success" in captured.err
+        assert f"ppo seed {seed}: 256 steps in" in captured.out
+        assert f"run folder runs/ppo/seed{seed}" in captured.out
+    commands = [line.split("evaluate it: ", 1)[1] for line in captured.out.splitlines()
+                if "evaluate it: " in line]
+    assert len(commands) == 2
+    argv = shlex.split(commands[1])
+    assert argv[:2] == ["sur-eval", "run"]
+    export = argv[argv.index("--policy") + 1]
+    assert export == "runs/ppo/seed1/export" and load_policy(export) is not None
+    # --help names every option and its default
+    parser = build_parser()
+    assert all(action.help for action in parser._actions)
+    text = parser.format_help()
+    assert "(default: 50000)" in text and "(default: runs)" in text
+
+
+def test_an_rl_zoo_run_folder_loads_with_its_statistics_and_a_bare_zip_warns(tmp_path):
+    import pickle
+    import warnings
+
+    run = run_cli(tmp_path, "ppo", "--timesteps", "64")
+    # rl_zoo3's layout: logs/<algo>/<env id>_<exp id>/<env id>.zip, <env id>/vecnormalize.pkl
+    zoo = tmp_path / "logs" / "ppo" / "SUR-Obstacles-v1_1"
+    (zoo / "SUR-Obstacles-v1").mkdir(parents=True)
+    shutil.copy(run / "final_model.zip", zoo / "SUR-Obstacles-v1.zip")
+    shutil.copy(run / "final_model.zip", zoo / "best_model.zip")
+    shutil.copy(run / "vecnormalize.pkl", zoo / "SUR-Obstacles-v1" / "vecnormalize.pkl")
+    with (run / "vecnormalize.pkl").open("rb") as f:
+        mean = pickle.load(f).obs_rms.mean
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # statistics found: no warning
+        for path in (zoo, zoo / "SUR-Obstacles-v1.zip", zoo / "best_model.zip"):
+            policy = load_agent_file(path, trust=True)
+            np.testing.assert_array_equal(policy.obs_mean, mean)
+    with pytest.raises(AgentLoadError, match="trust"):
+        load_agent_file(zoo)  # the folder is a zip to SB3: trusted only
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    shutil.copy(run / "final_model.zip", bare / "model.zip")
+    with pytest.warns(UserWarning, match="no observation statistics"):
+        assert load_agent_file(bare / "model.zip", trust=True).obs_mean is None

@@ -20,6 +20,7 @@ from train.checkpoints import PREFIX, AtomicCheckpoint
 from train.config import ConfigError, load_config
 from train.export import warm_start
 from train.interrupt import StopOnRequest, StopRequests, interrupted_summary, run_stoppable
+from train.progress import ProgressLines
 from train.run import configure_threads, prepare_run_folder, save_final, wrap_vec_env
 
 MULTI_ENV_ID = "sur_multi_v0"  # a block of this id in a hyperparameter file wins
@@ -53,7 +54,7 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
                 progress_bar: bool = False, checkpoint_freq: int = 50_000,
                 env_kwargs: dict[str, Any] | None = None,
                 init_from: str | Path | None = None, overwrite: bool = False,
-                stop_event=None) -> dict[str, Any]:
+                stop_event=None, progress_lines: bool = False) -> dict[str, Any]:
     """Shared-parameter PPO on every robot of ``scenario``; writes
     ``<out_dir>/ppo_multi/seed<seed>/`` (TensorBoard logs, checkpoints,
     ``final_model.zip``, ``vecnormalize.pkl``, ``export/`` and ``run.json``) and returns
@@ -68,16 +69,18 @@ def train_multi(seed: int, timesteps: int | None, out_dir: str | Path,
     argument is merged over the file's. ``timesteps`` counts sub-env steps (parked ones
     included; ``run.json`` gives the parked share). ``init_from`` (an exported agent
     folder or a shipped name, e.g. ``ppo``) warm-starts the network and the observation
-    statistics (:func:`train.export.warm_start`). The run folder, the checkpoints and
-    Ctrl-C are handled as in :func:`train.run.train_one` (no resume)."""
+    statistics (:func:`train.export.warm_start`). The run folder, the checkpoints, the
+    progress report and Ctrl-C are handled as in :func:`train.run.train_one` (no
+    resume)."""
     return run_stoppable(lambda stop: _train_multi(
         seed, timesteps, out_dir, scenario, n_worlds, hyperparams, torch_threads, progress_bar,
-        checkpoint_freq, env_kwargs, init_from, overwrite, stop), "ppo", seed, stop_event)
+        checkpoint_freq, env_kwargs, init_from, overwrite, stop, progress_lines), "ppo", seed,
+        stop_event)
 
 
 def _train_multi(seed, timesteps, out_dir, scenario, n_worlds, hyperparams, torch_threads,
                  progress_bar, checkpoint_freq, env_kwargs, init_from, overwrite,
-                 stop: StopRequests) -> dict[str, Any]:
+                 stop: StopRequests, progress_lines: bool) -> dict[str, Any]:
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import CallbackList
 
@@ -107,7 +110,9 @@ def _train_multi(seed, timesteps, out_dir, scenario, n_worlds, hyperparams, torc
                                    save_vecnormalize=True)
     started = time.time()
     stop.armed = True
-    model.learn(total_timesteps=total, callback=CallbackList([StopOnRequest(stop), checkpoints]),
+    progress = [ProgressLines("ppo-multi", seed, total)] if progress_lines else []
+    model.learn(total_timesteps=total,
+                callback=CallbackList([StopOnRequest(stop), checkpoints, *progress]),
                 progress_bar=progress_bar, tb_log_name="run")
     wall = time.time() - started
     if stop.requested:

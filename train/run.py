@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -47,6 +46,7 @@ from train.export import export_agent, warm_start
 from train.imitation import Dataset, FreezeActor, KeepImitating, pretrain
 from train.interrupt import StopOnRequest, StopRequests, interrupted_summary, run_stoppable
 from train.memory import EchoMemoryWrapper
+from train.progress import ProgressLines, held_out_line, say
 from train.residual import ResidualWrapper
 from train.shaping import HeadingShaping
 
@@ -205,9 +205,11 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
               progress_bar: bool = True, n_envs: int | None = None,
               init_from: str | Path | None = None, env_id: str = ENV_ID,
               overwrite: bool = False, trust_model: bool = False,
-              stop_event=None) -> dict[str, Any]:
+              stop_event=None, progress_lines: bool = False) -> dict[str, Any]:
     """Train (or resume) one seed on ``env_id`` (its block of the hyperparameter file);
-    returns the run summary also written to run.json.
+    returns the run summary also written to run.json. ``progress_bar``: SB3's bar;
+    ``progress_lines``: a line on stderr now and then, and one per held-out evaluation
+    (:mod:`train.progress`, for seeds that share a terminal).
     ``init_from`` (an exported agent folder or a shipped name) warm-starts a fresh run's
     weights and observation statistics (:func:`train.export.warm_start`).
 
@@ -219,13 +221,13 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
     ``stop_event``, a multiprocessing Event of the parent process, is set)."""
     return run_stoppable(lambda stop: _train_one(
         algo, seed, Path(out), timesteps, hyperparams, resume, eval_freq, checkpoint_freq,
-        torch_threads, progress_bar, n_envs, init_from, env_id, overwrite, trust_model, stop),
-        algo, seed, stop_event)
+        torch_threads, progress_bar, n_envs, init_from, env_id, overwrite, trust_model, stop,
+        progress_lines), algo, seed, stop_event)
 
 
 def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, checkpoint_freq,
                torch_threads, progress_bar, n_envs, init_from, env_id, overwrite,
-               trust_model, stop: StopRequests) -> dict[str, Any]:
+               trust_model, stop: StopRequests, progress_lines: bool) -> dict[str, Any]:
     if resume and not trust_model:
         raise ConfigError("--resume loads the run's checkpoints, which unpickle code; pass "
                           "--trust-model if the run folder is yours")
@@ -254,11 +256,10 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
             done_steps = steps
             break
         except CheckpointError as err:
-            print(f"[{algo} seed {seed}] skipping checkpoint {zip_path}: {err}; trying the "
-                  "one before", file=sys.stderr)
+            say(f"[{algo} seed {seed}] skipping checkpoint {zip_path}: {err}; trying the one "
+                "before")
     if resume and restored is None:
-        print(f"[{algo} seed {seed}] nothing to resume in {run_dir}, starting fresh",
-              file=sys.stderr)
+        say(f"[{algo} seed {seed}] nothing to resume in {run_dir}, starting fresh")
     if restored is not None:
         model, env, normalized = restored
     else:
@@ -301,7 +302,8 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
         _HeldOutEval(eval_env, n_eval_episodes=EVAL_EPISODES,
                      eval_freq=max(eval_freq // n_envs, 1), log_path=str(run_dir / "eval"),
                      best_model_save_path=str(run_dir / "best"), deterministic=True,
-                     verbose=0),
+                     verbose=0, report=(algo, seed) if progress_lines else None),
+        *([ProgressLines(algo, seed, total)] if progress_lines else []),
     ])
     started = time.time()
     stop.armed = True  # from here a Ctrl-C stops at the next step and saves
@@ -351,9 +353,10 @@ class _HeldOutEval:
     """EvalCallback on the same held-out layouts every time (re-seeded before each); each
     evaluation also appends ``timesteps, wall_time_s, success_rate, mean_return`` to
     ``<log_path>/learning_curve.csv`` (wall time since this process started training), so
-    that learning can be read against wall time and not only against steps."""
+    that learning can be read against wall time and not only against steps, and with
+    ``report=(algo, seed)`` prints it (:func:`train.progress.held_out_line`)."""
 
-    def __new__(cls, eval_env, **kwargs):
+    def __new__(cls, eval_env, report: tuple[str, int] | None = None, **kwargs):
         from stable_baselines3.common.callbacks import EvalCallback
 
         class HeldOutEval(EvalCallback):
@@ -376,6 +379,9 @@ class _HeldOutEval:
                             if self._is_success_buffer else float("nan")
                         f.write(f"{self.num_timesteps},{time.time() - self._started:.1f},"
                                 f"{rate:.4f},{self.last_mean_reward:.3f}\n")
+                    if report is not None:
+                        say(held_out_line(*report, self.num_timesteps, rate,
+                                          self.last_mean_reward))
                 return go_on
 
         return HeldOutEval(eval_env, **kwargs)
