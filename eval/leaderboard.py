@@ -74,7 +74,7 @@ def split_suites(suites: Sequence[str], multi_suites: Sequence[str] | None = Non
 
 def run_leaderboard(protocol: Protocol, policies: Sequence[str] | None = None,
                     suites: Sequence[str] = STANDARD_SUITES, workers: int = 2,
-                    backend: str = "process", address: str | None = None,
+                    backend: str = "local", address: str | None = None,
                     progress: bool = True, n_resamples: int = stats.N_RESAMPLES,
                     settings: dict[str, Any] | None = None,
                     multi_suites: Sequence[str] | None = None,

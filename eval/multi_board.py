@@ -217,7 +217,7 @@ def _row(policy: str, suite: str, scenario: str | None, summary: dict[str, Any],
 def run_multi(protocol, policies: Sequence[str] | None = None,
               suites: Sequence[str] = tuple(MULTI_SUITES), workers: int = 2,
               progress: bool = True, n_resamples: int = stats.N_RESAMPLES,
-              backend: str = "process", address: str | None = None) -> MultiSection:
+              backend: str = "local", address: str | None = None) -> MultiSection:
     """Evaluate ``policies`` (default: :func:`multi_policies`) on the multi-robot
     ``suites`` with the seeds of ``protocol`` (an :class:`eval.leaderboard.Protocol`), on
     the backend of the single-robot jobs (:func:`eval.backends.run_tasks`: this process

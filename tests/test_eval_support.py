@@ -114,5 +114,5 @@ def synthetic_leaderboard(policies=("smc-apf", "test-agent"), agents=("test-agen
                                  "seed": 0, "group_seeds": [0], "n_resamples": 200,
                                  "agents": list(agents)},
                        suites=suites, policies=list(policies), agents_note="synthetic agents",
-                       results=results, meta=collect({"workers": 1, "backend": "process"},
+                       results=results, meta=collect({"workers": 1, "backend": "local"},
                                                      wall_time_s=1.0))
