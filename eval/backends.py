@@ -49,8 +49,9 @@ RAY_CONNECT_TIMEOUT_S = 5.0
 #: The work (episode time limits, simulated seconds; a job's ``cost``) that one more worker
 #: must get before it is worth starting: a spawned worker pays 3-4 s of imports, and one
 #: process runs about 2,500 simulated seconds of SMC-APF episodes per second, batched. On
-#: this 2-core machine (shared, load 3-5) `paper` at 10 episodes (7,000 s of limits) took
-#: 13.1 s on 1 worker and 17.1 s on 2; at 10 x 10 (70,000 s) 27.2 s and 25.9 s.
+#: this 2-core machine (shared, load 5-6) `paper` at 10 episodes (7,000 s of limits) took
+#: 9.1 s on 1 worker and 18.6 s on 2, at 10 x 5 (35,000 s) 18.4 s and 28.1 s; at 10 x 10
+#: (70,000 s; load 4-5) the two were even, 27.2 s and 25.9 s (docs/evaluation.md).
 WORK_PER_WORKER_S = 60_000.0
 
 log = logging.getLogger("sur-gym.backends")
