@@ -199,7 +199,12 @@ def ray_session(cpus: int, address: str | None = None,
                               "include_dashboard": False, "log_to_driver": log_to_driver}
     if address:
         check_cluster(address)
-        ray.init(address=address, **kwargs)
+        try:
+            ray.init(address=address, **kwargs)
+        except Exception as err:  # a version mismatch, a cluster that went away, ...
+            first = str(err).strip().splitlines()[0] if str(err).strip() else ""
+            raise BackendError(f"--address {address}: Ray could not join the cluster "
+                               f"({type(err).__name__}: {first})") from None
     else:
         # "local": never an existing cluster (RAY_ADDRESS, a running or stale `ray
         # start`), which refuses num_cpus or hangs on a dead head node
