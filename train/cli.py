@@ -20,6 +20,7 @@ logic is :mod:`train.run`; the algorithms :data:`policies.algos.ALGOS`.
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import signal
 import sys
@@ -47,6 +48,7 @@ from train.config import ConfigError
 from train.export import agent_folder
 from train.interrupt import STOP_SIGNALS, interrupted_summary
 from train.multi import multi_config, multi_run_folder, train_multi
+from train.progress import TAG_REGEX
 from train.run import (
     check_run_folder,
     configure_threads,
@@ -249,6 +251,8 @@ def _default_workers(args: argparse.Namespace, seeds: list[int]) -> int:
 def _run_ray(jobs: list[tuple], args: argparse.Namespace, workers: int) -> list[dict]:
     """The seeds on Ray (:func:`eval.backends.ray_stream`): ``workers`` at a time, each
     asking for ``--torch-threads`` CPUs; their progress lines reach this terminal."""
+    # read when Ray is imported (in ray_stream): every seed's progress lines shown
+    os.environ.setdefault("RAY_DEDUP_LOGS_ALLOW_REGEX", TAG_REGEX)
     results = []
     env_vars = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": str(args.torch_threads),
                 "MKL_NUM_THREADS": str(args.torch_threads)}

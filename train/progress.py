@@ -18,6 +18,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 LINE_EVERY_S = 30.0
 LINE_EVERY_SHARE = 0.1
+#: what starts every line here (:func:`tag`): Ray's driver must not fold such lines of
+#: several workers into one ("repeated 10x across cluster"): each seed's count is news
+TAG_REGEX = r"\[[\w.-]+ seed \d+\]"
 
 
 def _duration(seconds: float) -> str:
