@@ -22,7 +22,7 @@ from pathlib import Path
 from eval.cli import main as sur_eval
 from train.run import train_one
 
-TIMESTEPS = int(os.environ.get("SUR_EXAMPLE_TIMESTEPS", "2000000"))  # a few minutes
+TIMESTEPS = int(os.environ.get("SUR_EXAMPLE_TIMESTEPS", "2000000"))  # 94 s measured on 2 cores
 EPISODES = int(os.environ.get("SUR_EXAMPLE_EPISODES", "5"))
 
 # SB3's PPO arguments under `hyperparams`, the env and its training layouts beside them
