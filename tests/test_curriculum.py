@@ -48,7 +48,7 @@ def test_stages_start_where_the_earlier_ones_end_and_draw_from_their_own_pool(tm
 
 
 def test_a_config_without_curriculum_trains_on_its_one_pool_as_before(tmp_path):
-    cfg = load_config("ppo")
+    cfg = load_config("ppo", env_id="SUR-Obstacles-v0")
     source = training_source(cfg, seed=3)
     assert isinstance(source, LayoutPool) and cfg.stages()[0][0] == 0
 
