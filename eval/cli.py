@@ -118,7 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "name or scenario file")
     run.add_argument("--episodes", type=_episodes, default=10,
                      help="episodes per scenario and seed group")
-    run.add_argument("--seed", type=_non_negative, default=0, help="first episode seed")
+    run.add_argument("--seed", type=_non_negative, default=None,
+                     help="first episode seed (None: the suite's own, 90000 for the "
+                          "dev set, else 0)")
     run.add_argument("--seeds", type=_seed_groups, default=1,
                      help="seed groups K: group g uses seeds SEED + 1000 g + 0..N-1")
     run.add_argument("--out", type=Path, default=None, help="results JSON (sur-eval/1)")
@@ -141,15 +143,17 @@ def build_parser() -> argparse.ArgumentParser:
     lb = sub.add_parser("leaderboard", help="every baseline and shipped agent on the "
                                             "standard suites")
     lb.add_argument("--full", action="store_true",
-                    help="full protocol: 5 seed groups x 10 episodes (else reduced, 2 x 5)")
+                    help="full protocol: 5 seed groups x 10 episodes, 2 per layout on the "
+                         "procedural suites (else reduced, 2 x 5, 1 per layout)")
     lb.add_argument("--seeds", type=_seed_groups, default=None,
                     help="override the seed groups")
     lb.add_argument("--episodes", type=_episodes, default=None,
-                    help="override the episodes per seed group")
+                    help="override the episodes per seed group (on every suite)")
     lb.add_argument("--policies", type=_csv, default=None,
                     help="comma-separated subset (default: all baselines and agents)")
     lb.add_argument("--suites", type=_csv, default=None,
-                    help="comma-separated suites (default: paper and procedural-*)")
+                    help="comma-separated suites (default: paper, table3-variants and "
+                         "procedural-*)")
     lb.add_argument("--out-dir", type=Path, default=Path("reports"),
                     help="where leaderboard.{md,json,html} go")
     lb.add_argument("--from", dest="from_file", type=Path, default=None,
@@ -270,6 +274,8 @@ def _run(args: argparse.Namespace, console: Console, cluster_cpus: int | None) -
     policy_spec = driver_side(args.policy)
     try:
         suite = resolve(args.scenario)
+        if args.seed is None:
+            args.seed = suite.episode_seed or 0
         load_policy(policy_spec, trust=args.trust_model)  # fail fast on a bad name or file
 
         def jobs_for(workers: int):
@@ -362,9 +368,12 @@ def _leaderboard(args: argparse.Namespace, console: Console, cluster_cpus: int |
     else:
         protocol = PROTOCOLS["full" if args.full else "reduced"]
         if args.seeds or args.episodes:
-            protocol = dataclasses.replace(protocol, name=f"{protocol.name} (modified)",
-                                           seed_groups=args.seeds or protocol.seed_groups,
-                                           episodes=args.episodes or protocol.episodes)
+            # --episodes sets every suite's count, the many-layout suites' too
+            protocol = dataclasses.replace(
+                protocol, name=f"{protocol.name} (modified)",
+                seed_groups=args.seeds or protocol.seed_groups,
+                episodes=args.episodes or protocol.episodes,
+                layout_episodes=None if args.episodes else protocol.layout_episodes)
         try:
             lb = run_leaderboard(protocol, args.policies, args.suites or STANDARD_SUITES,
                                  workers, args.backend, args.address,

@@ -499,7 +499,8 @@ class IdealPath:
         return out
 
 
-def _admissible(point: np.ndarray, rows: np.ndarray, clearance_m: float, lo, hi) -> np.ndarray:
+def admissible_point(point: np.ndarray, rows: np.ndarray, clearance_m: float, lo, hi
+                     ) -> np.ndarray:
     """The nearest point to ``point`` that keeps the clearance (pushed out along the
     normals of the rows it is too close to, and into the box)."""
     moved = np.array([point], dtype=float)
@@ -507,22 +508,23 @@ def _admissible(point: np.ndarray, rows: np.ndarray, clearance_m: float, lo, hi)
     return moved[0]
 
 
-def compute_ideal_path(scenario, robot: int = 0, clearance_m: float = IDEAL_CLEARANCE_M
-                       ) -> IdealPath:
-    """The ideal trajectory of robot ``robot`` of ``scenario`` (see the module docstring);
-    :func:`ideal_path` caches it."""
-    rows = static_rows(scenario.obstacles)
-    lo, hi = centre_box(scenario.bounds)
-    via = scenario.path_array(robot).copy()
+def path_around(waypoints: np.ndarray, rows: np.ndarray, clearance_m: float,
+                box: tuple[np.ndarray, np.ndarray], label: str = "the path") -> IdealPath:
+    """The construction of the module docstring for any map: the shortest path through
+    ``waypoints`` [W, 3] that keeps ``clearance_m`` from obstacle table ``rows`` and the
+    hull centre inside ``box`` (lower and upper corner); ``label`` names it in a warning.
+    A planner (``baselines.oracle``) calls it with a map of its own."""
+    lo, hi = box
+    via = np.array(waypoints, dtype=float)
     for k in range(1, len(via) - 1):
-        via[k] = _admissible(via[k], rows, clearance_m, lo, hi)
+        via[k] = admissible_point(via[k], rows, clearance_m, lo, hi)
     path, alternatives, complete = [via[:1]], [], True
     for k, (a, b) in enumerate(zip(via[:-1], via[1:])):
         detours = _leg_detours(a, b, rows, clearance_m, lo, hi)
         if not detours:
-            warnings.warn(f"scenario {scenario.name!r}, robot {robot}: no path from waypoint "
-                          f"{k} to {k + 1} keeps {clearance_m:g} m from the static "
-                          f"obstacles; its ideal-trajectory errors are NaN", stacklevel=2)
+            warnings.warn(f"{label}: no path from waypoint {k} to {k + 1} keeps "
+                          f"{clearance_m:g} m from the static obstacles; its ideal-trajectory "
+                          f"errors are NaN", stacklevel=3)
             complete = False
             detours = [np.stack([a, b])]
         path.append(detours[0][1:])
@@ -530,17 +532,37 @@ def compute_ideal_path(scenario, robot: int = 0, clearance_m: float = IDEAL_CLEA
     return IdealPath(np.concatenate(path), tuple(alternatives), via, clearance_m, complete)
 
 
+def compute_ideal_path(scenario, robot: int = 0, clearance_m: float = IDEAL_CLEARANCE_M
+                       ) -> IdealPath:
+    """The ideal trajectory of robot ``robot`` of ``scenario`` (see the module docstring);
+    :func:`ideal_path` caches it."""
+    return path_around(scenario.path_array(robot), static_rows(scenario.obstacles),
+                       clearance_m, centre_box(scenario.bounds),
+                       f"scenario {scenario.name!r}, robot {robot}")
+
+
 _CACHE: dict[tuple[int, int], tuple[weakref.ref, IdealPath]] = {}
+#: by content too: a scenario loaded again (another evaluation job in the same worker
+#: process) finds its ideal path without the construction (about 0.15 s a layout)
+_BY_CONTENT: dict[tuple[str, int], IdealPath] = {}
+_BY_CONTENT_SIZE = 512
 
 
 def ideal_path(scenario, robot: int = 0) -> IdealPath:
     """:func:`compute_ideal_path` with the default clearance, computed once per scenario
-    object and robot (a weak reference: the entry goes with the scenario)."""
+    and robot: per object (a weak reference: the entry goes with the scenario), and per
+    content (the last :data:`_BY_CONTENT_SIZE` scenarios)."""
     key = (id(scenario), robot)
     hit = _CACHE.get(key)
     if hit is not None and hit[0]() is scenario:
         return hit[1]
-    value = compute_ideal_path(scenario, robot)
+    content = (scenario.model_dump_json(), robot)
+    value = _BY_CONTENT.get(content)
+    if value is None:
+        value = compute_ideal_path(scenario, robot)
+        if len(_BY_CONTENT) >= _BY_CONTENT_SIZE:
+            _BY_CONTENT.pop(next(iter(_BY_CONTENT)))
+        _BY_CONTENT[content] = value
     _CACHE[key] = (weakref.ref(scenario, lambda _, key=key: _CACHE.pop(key, None)), value)
     return value
 
