@@ -36,7 +36,7 @@ import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
-from eval import multi_board, plots, tables
+from eval import multi_board, plots, stats, tables
 from eval.atomic import atomic_write_many
 from eval.paper import (
     PAPER_DIGITS,
@@ -46,6 +46,7 @@ from eval.paper import (
     TABLE3_SCENARIO,
 )
 from eval.results import Leaderboard, ResultsFile, TrajectoryRecord, dumps
+from policies.agents import training_seeds
 from sur_gym.ideal import min_max_error_m
 from sur_gym.scenarios import ScenarioError, load_scenario
 
@@ -321,6 +322,48 @@ def _md_table3(lb: Leaderboard) -> list[str]:
     return lines + ([note, ""] if note else [])
 
 
+SEED_HEADERS = ["agent", "runs", "shipped seed", "selection: shipped",
+                "selection: across seeds", "paper (seed 0): shipped",
+                "paper (seed 0): across seeds"]
+
+
+def training_seed_rows(lb: Leaderboard) -> list[list[str]]:
+    """One row per agent of the leaderboard whose folder records its training seeds
+    (``selection.json``, :func:`policies.agents.training_seeds`): the shipped seed's
+    success on the selection set and on the paper suite (one episode each, seed 0), and
+    the mean over seeds with its 95 % bootstrap interval over seeds. Read from the agent
+    folders of this checkout when the report is rendered."""
+    rows = []
+    for name in lb.protocol.get("agents", []):
+        record = training_seeds(name)
+        if record is None:
+            continue
+        shipped, seeds = record
+        mine = next((r for r in seeds if r["seed"] == shipped), None)
+        if mine is None:
+            continue
+        rows.append([name, str(len(seeds)), str(shipped),
+                     f"{mine['selection']['success_rate']:.2f}",
+                     stats.across_seeds_text([r["selection"]["success_rate"] for r in seeds]),
+                     f"{mine['paper']['success_rate']:.2f}",
+                     stats.across_seeds_text([r["paper"]["success_rate"] for r in seeds])])
+    return rows
+
+
+SEED_NOTE = ("Success of every training run of a shipped agent, as `python -m train.ship` "
+             "measured it when choosing the shipped seed (20 `procedural-medium` selection "
+             "layouts, no leaderboard layout; the paper suite, one episode each at seed "
+             "0): the shipped seed beside the mean over seeds and its 95 % bootstrap "
+             "interval over seeds. The tables above evaluate the shipped seed only.")
+
+
+def _md_seeds(lb: Leaderboard) -> list[str]:
+    rows = training_seed_rows(lb)
+    if not rows:
+        return []
+    return ["## Training seeds", "", SEED_NOTE, "", *_md_table(SEED_HEADERS, rows), ""]
+
+
 def render_markdown(lb: Leaderboard) -> str:
     lines = ["# sur-gym leaderboard", "", protocol_text(lb), "",
              "Cells: IQM [95 % CI] (success: rate [95 % CI]; collisions: mean, the "
@@ -342,6 +385,7 @@ def render_markdown(lb: Leaderboard) -> str:
             lines += [f"### `{name}`", ""]
             lines += _md_tracks(lb, have, name)
     lines += _md_multi(lb)
+    lines += _md_seeds(lb)
     lines += ["## Provenance", ""]
     lines += _md_table(["", ""], [[k, v] for k, v in provenance_rows(lb)]) + [""]
     return "\n".join(lines)
@@ -586,6 +630,11 @@ def render_html(lb: Leaderboard, figures: bool = True) -> str:
             if name in plotted:
                 parts.append(_figures(lb, have, name))
     parts.append(_html_multi(lb))
+    seed_rows = training_seed_rows(lb)
+    if seed_rows:
+        parts.append(f'<h2 id="training-seeds">Training seeds</h2><p class="note">'
+                     f"{_e(SEED_NOTE)}</p>"
+                     + _html_table("table-training-seeds", SEED_HEADERS, seed_rows))
     prov = "".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>"
                    for k, v in provenance_rows(lb))
     parts.append(f'<h2>Provenance</h2><table id="provenance">{prov}</table>')

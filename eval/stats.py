@@ -207,6 +207,16 @@ def bootstrap_ci(groups: Sequence, statistic: str = "iqm", confidence: float = C
     return Bootstrap(sizes, n_resamples, seed).interval(values, statistic, confidence)
 
 
+def across_seeds_text(rates: Sequence[float]) -> str:
+    """``mean [lo, hi]`` of per-seed rates, the interval a bootstrap over seeds (one seed:
+    no interval): how a training recipe, not one shipped seed, does."""
+    mean = float(np.mean(rates))
+    if len(rates) < 2:
+        return f"{mean:.2f} (one seed)"
+    lo, hi = bootstrap_ci([np.asarray(rates, dtype=float)], "mean")
+    return f"{mean:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
 def paired_difference_ci(a_groups: Sequence, b_groups: Sequence, statistic: str = "mean",
                          confidence: float = CONFIDENCE, n_resamples: int = N_RESAMPLES,
                          seed: int = BOOTSTRAP_SEED) -> tuple[float, float, float]:

@@ -474,6 +474,20 @@ def shipped_agents() -> list[str]:
     return [name for name, folder in SHIPPED.items() if (AGENTS_DIR / folder).is_dir()]
 
 
+def training_seeds(name: str) -> tuple[int, list[dict[str, Any]]] | None:
+    """(the shipped seed, every seed's row of ``selection.json``) of a shipped agent, as
+    ``python -m train.ship`` wrote them: per seed ``seed``, ``selection`` and ``paper``
+    (success and collision rates); None if the agent has no such file."""
+    folder = AGENTS_DIR / {**SHIPPED, **SHIPPED_MULTI}.get(name, "")
+    record, card = folder / "selection.json", folder / "card.json"
+    if name not in {**SHIPPED, **SHIPPED_MULTI} or not record.is_file() or not card.is_file():
+        return None
+    rows = json.loads(record.read_text())
+    return int(json.loads(card.read_text())["seed"]), [
+        {"seed": int(r["seed"]), "selection": r["selection"], "paper": r["paper"]}
+        for r in rows]
+
+
 def shipped_multi_agents() -> list[str]:
     """Names of the shipped multi-robot (shared-parameter) agents whose folder exists."""
     return [name for name, folder in SHIPPED_MULTI.items() if (AGENTS_DIR / folder).is_dir()]

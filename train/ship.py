@@ -62,16 +62,6 @@ def evaluate_multi_set(policy, scenarios, seeds=(0,)) -> dict:
             "per_scenario": {k: float(np.mean(v)) for k, v in per_scenario.items()}}
 
 
-def _across_seeds(rates: list[float]) -> str:
-    """``mean [lo, hi]`` of per-seed rates, the interval a bootstrap over seeds (one seed:
-    no interval)."""
-    mean = float(np.mean(rates))
-    if len(rates) < 2:
-        return f"{mean:.2f} (one seed)"
-    lo, hi = stats.bootstrap_ci([np.asarray(rates)], "mean")
-    return f"{mean:.2f} [{lo:.2f}, {hi:.2f}]"
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--algo", choices=sorted({**SHIPPED, **SHIPPED_MULTI}), required=True)
@@ -161,7 +151,8 @@ def main(argv: list[str] | None = None) -> int:
     sel_rates = [r["selection"]["success_rate"] for r in rows]
     paper_rates = [r["paper"]["success_rate"] for r in rows]
     lines += ["", f"Across the {len(rows)} seed(s) (mean, 95 % bootstrap interval over seeds): "
-              f"selection {_across_seeds(sel_rates)}, {second} {_across_seeds(paper_rates)}; "
+              f"selection {stats.across_seeds_text(sel_rates)}, {second} "
+              f"{stats.across_seeds_text(paper_rates)}; "
               f"the shipped seed: {best['selection']['success_rate']:.2f} and "
               f"{best['paper']['success_rate']:.2f}."]
     per = best["paper"]["per_scenario"] or {}
