@@ -94,3 +94,16 @@ def test_rejected_layouts_are_not_loaded(tmp_path):
     (tmp_path / "s.yaml").write_text(
         "schema: sur-suite/1\nname: s\nscenarios: [table3]\nrejected: [not-a-scenario]\n")
     assert load_suite(tmp_path / "s.yaml").rejected == ("not-a-scenario",)
+
+
+def test_the_selection_set_shares_no_layout_and_no_seed_with_the_leaderboard(suites):
+    """What chooses the shipped seed (train.ship) is apart from what ranks it."""
+    from train import ship
+
+    board_layouts = {layout_hash(load_scenario(spec)) for other in STANDARD_SUITES
+                     for spec in suites[other].specs}
+    for spec in [*ship.SELECTION, *ship.MULTI_SELECTION]:
+        assert layout_hash(load_scenario(spec)) not in board_layouts, spec
+    board = {s for p in PROTOCOLS.values() for e in {p.episodes, p.layout_episodes or 1}
+             for g in episode_seeds(p.seed, e, p.seed_groups) for s in g}
+    assert ship.SELECTION_SEED not in board and ship.SELECTION_SEED >= DEV_EPISODE_SEED
