@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import ast
 import dataclasses
+import functools
 import json
 import time
 import warnings
@@ -48,7 +49,7 @@ import baselines
 from baselines.vertical import VerticalConfig
 from eval.atomic import atomic_write
 from eval.rollout import run_mixed
-from eval.suites import available_suites, load_suite
+from eval.suites import DEV_SUITE, available_suites, load_suite
 from sur_gym.scenarios import SHIPPED_SCENARIOS, Scenario, load_scenario
 from sur_gym.scenarios.variants import mirrored, perturbed, shifted
 
@@ -62,8 +63,12 @@ LEVELS = ("easy", "medium", "hard")
 
 
 # ----- the dev and test sets ---------------------------------------------------------------
-def _suite_layouts() -> set[str]:
-    return {spec for name in available_suites() for spec in load_suite(name).specs}
+@functools.cache
+def _suite_layouts() -> frozenset[str]:
+    """The layouts of every shipped suite but the dev suite (the evaluation's layouts;
+    read once: the dev set checks hundreds of episodes against them)."""
+    return frozenset(spec for name in available_suites() if name != DEV_SUITE
+                     for spec in load_suite(name).specs)
 
 
 def check_dev_episode(scenario: Any, seed: int) -> None:

@@ -176,6 +176,9 @@ def test_the_dev_set_shares_nothing_with_the_test_set():
         check_dev_episode("procedural-easy@500000", 3)
     with pytest.raises(ValueError, match="test scenario"):
         check_dev_episode("table3", 90000)
+    from eval.suites import load_suite
+
     with pytest.raises(ValueError, match="leaderboard layout"):
-        check_dev_episode("procedural-medium@5262", 90000)
+        check_dev_episode(load_suite("procedural-medium").specs[0], 90000)
+    check_dev_episode(load_suite("dev").specs[0], 90000)  # the dev suite's own: allowed
     assert 1005 in LEADERBOARD_SEEDS

@@ -167,12 +167,14 @@ def test_a_waypoint_inside_the_clearance_is_moved_out():
     assert ideal.complete
 
 
-def test_ideal_path_is_computed_once_per_scenario_object():
+def test_ideal_path_is_computed_once_per_scenario_content():
     s = scene(post())
     assert ideal_path(s) is ideal_path(s)
-    again = scene(post())
-    assert ideal_path(again) is not ideal_path(s)
-    assert ideal_path(again).length_m == ideal_path(s).length_m
+    again = scene(post())  # another object, the same layout: the cached path
+    assert ideal_path(again) is ideal_path(s)
+    other = scene(post(y=0.05))  # another layout: its own path
+    assert ideal_path(other) is not ideal_path(s)
+    assert ideal_path(other).length_m != ideal_path(s).length_m
 
 
 def test_movers_are_ignored():
