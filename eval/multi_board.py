@@ -226,7 +226,7 @@ def _row(policy: str, suite: str, scenario: str | None, summary: dict[str, Any],
 def run_multi(protocol, policies: Sequence[str] | None = None,
               suites: Sequence[str] = tuple(MULTI_SUITES), workers: int = 2,
               progress: bool = True, n_resamples: int = stats.N_RESAMPLES,
-              backend: str = "process", address: str | None = None,
+              backend: str = "local", address: str | None = None,
               privileged: Sequence[str] = ()) -> MultiSection:
     """Evaluate ``policies`` (default: :func:`multi_policies`) on the multi-robot
     ``suites`` with the seeds of ``protocol`` (an :class:`eval.leaderboard.Protocol`), on
