@@ -148,6 +148,10 @@ def limit_threads() -> None:
     try:
         import numba
 
+        # numba read its thread count from the environment when it was imported: it must
+        # see the new one before its threads start, or the next function it compiles
+        # (not found in its cache) refuses the change with a RuntimeError
+        numba.config.reload_config()
         numba.set_num_threads(1)
     except (ImportError, ValueError):
         pass
