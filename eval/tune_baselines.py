@@ -49,12 +49,10 @@ import baselines
 from baselines.vertical import VerticalConfig
 from eval.atomic import atomic_write
 from eval.rollout import run_mixed
-from eval.suites import DEV_SUITE, available_suites, load_suite
+from eval.suites import DEV_EPISODE_SEED, DEV_LAYOUT_SEEDS, DEV_SUITE, available_suites, load_suite
 from sur_gym.scenarios import SHIPPED_SCENARIOS, Scenario, load_scenario
 from sur_gym.scenarios.variants import mirrored, perturbed, shifted
 
-DEV_LAYOUT_SEEDS = range(500000, 500200)
-DEV_EPISODE_SEED = 90000
 LEADERBOARD_SEEDS = frozenset(s for base in (0, 1000, 2000, 3000, 4000)
                               for s in range(base, base + 10))
 TEST_PERTURB_SEEDS = range(100, 110)
