@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from baselines import make_policy
-from baselines.oracle import (
+from baselines.oracle import OraclePolicy
+from baselines.oracle_plan import (
     NO_PASSAGE,
     OracleConfig,
-    OraclePolicy,
     mover_centres,
     passage_table,
     speed_levels,
