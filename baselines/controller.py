@@ -40,10 +40,8 @@ from baselines.avoidance import (
     YIELD,
     Encounter,
     EncounterConfig,
-    MemoryConfig,
     SideChooser,
     SideConfig,
-    SonarMemory,
     closed_sides,
     nearest_point,
     tangent_deflection,
@@ -59,6 +57,7 @@ from baselines.common import (
 )
 from baselines.guidance import aim_point, path_ahead
 from baselines.plane import PlaneModel
+from baselines.sonar_memory import MemoryConfig, SonarMemory
 from baselines.vertical import CHECK, PROBE, VerticalAvoidance, VerticalConfig
 from sur_gym.parameters import DEFAULT_PARAMS, SURParams
 from sur_gym.sensor import SensorConfig

@@ -7,7 +7,7 @@ The paper's method (Sects. 2-3, eqs. 14-38), batched over robots. One control st
    velocity at an aim point ``aim_distance_m`` ahead on the (corner-filleted) path, so
    that V1 = l^2 / 2 about that moving point decreases (eq. 17): ``v_d = u_d dir``.
 2. Obstacle avoidance (Fig. 4, eqs. 31-37). Obstacle points come from the range beam
-   (``baselines.avoidance.SonarMemory``). A point is *active* when its horizontal
+   (``baselines.sonar_memory.SonarMemory``). A point is *active* when its horizontal
    distance D < R_s; if the desired course passes inside its safety circle R_a the course
    is turned onto the tangent of that circle (on the latched side), so that the robot
    converges to the band R_a <= R <= R_s; the repulsion of eq. (37) from the nearest
@@ -39,7 +39,7 @@ import dataclasses
 
 import numpy as np
 
-from baselines.avoidance import MemoryConfig, SideConfig, apf_repulsion
+from baselines.avoidance import SideConfig, apf_repulsion
 from baselines.base import register_policy
 from baselines.common import Decoded, unit, wrap
 from baselines.controller import AvoidanceConfig, GuidanceConfig, GuidedController
@@ -51,6 +51,7 @@ from baselines.guidance import (
     mix_commands,
     surface_guard,
 )
+from baselines.sonar_memory import MemoryConfig
 from baselines.vertical import VerticalConfig
 from sur_gym.parameters import DEFAULT_PARAMS, SURParams
 from sur_gym.sensor import SensorConfig

@@ -1,7 +1,7 @@
 """An obstacle memory for learned agents: the sonar point map as extra policy inputs.
 
 The robot's one forward beam sees an obstacle only while the nose points at it. SMC-APF
-remembers what it has seen (:class:`baselines.avoidance.SonarMemory`, a point map in the
+remembers what it has seen (:class:`baselines.sonar_memory.SonarMemory`, a point map in the
 target-fixed frame built from the observation alone); a memoryless network cannot, and
 the PPO agent trained without one learned to pirouette so that its beam sweeps round.
 
@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from baselines.avoidance import SonarMemory
 from baselines.common import decode, reset_mask, sensor_geometry
+from baselines.sonar_memory import SonarMemory
 from sur_gym.sensor import SensorConfig
 from sur_gym.world import observation_layout
 

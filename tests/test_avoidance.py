@@ -5,15 +5,9 @@ import numpy as np
 import pytest
 
 import baselines
-from baselines.avoidance import (
-    MemoryConfig,
-    SideChooser,
-    SideConfig,
-    SonarMemory,
-    apf_repulsion,
-    closed_sides,
-)
+from baselines.avoidance import SideChooser, SideConfig, apf_repulsion, closed_sides
 from baselines.common import sensor_geometry
+from baselines.sonar_memory import MemoryConfig, SonarMemory
 from sur_gym.sensor import SensorConfig
 
 
