@@ -52,7 +52,7 @@ import numba
 import numpy as np
 
 from baselines.base import register_policy
-from baselines.common import Decoded, reset_mask
+from baselines.common import Decoded, scenario_reset
 from baselines.controller import AvoidanceConfig, GuidedController
 from baselines.pid import PIDConfig, PIDPolicy
 from sur_gym.parameters import DEFAULT_PARAMS, HULL_RADIUS_M, SURParams
@@ -530,12 +530,8 @@ class ACOPolicy(GuidedController):
     # ----- episode management ------------------------------------------------------------
     def reset(self, obs: np.ndarray, infos: Sequence[dict[str, Any]] | None = None,
               scenarios: Sequence[Any] | None = None, mask: np.ndarray | None = None) -> None:
-        arr = self.check_obs(obs)
-        n = arr.shape[0]
-        if scenarios is None or len(scenarios) != n:
-            raise ValueError(f"{self.name}: reset needs the scenario of each of the {n} robots "
-                             "(the planner reads their static maps)")
-        m = reset_mask(mask, n) if n == self.n else np.ones(n, dtype=bool)
+        arr, m = scenario_reset(self, obs, scenarios, mask, self.n,
+                                "the planner reads their static maps")
         super().reset(arr, infos, scenarios, m)
         self.tracker.reset(arr, infos, scenarios, m)
 

@@ -123,6 +123,20 @@ def decode(policy, obs: np.ndarray, max_range_m: float) -> Decoded:
     )
 
 
+def scenario_reset(policy, obs, scenarios, mask, n_before: int, why: str
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The checked observation batch and the robots to reset, for a policy whose reset
+    needs each robot's scenario (``needs_scenarios``; ``why`` says what for): one scenario
+    per robot or a ``ValueError`` naming the policy; every robot when the batch size
+    differs from the ``n_before`` robots it held."""
+    arr = policy.check_obs(obs)
+    n = arr.shape[0]
+    if scenarios is None or len(scenarios) != n:
+        raise ValueError(f"{policy.name}: reset needs the scenario of each of the {n} robots "
+                         f"({why})")
+    return arr, reset_mask(mask, n) if n == n_before else np.ones(n, dtype=bool)
+
+
 def reset_mask(mask, n: int) -> np.ndarray:
     """A boolean mask [n] from ``None`` (all), a boolean array or an index list."""
     if mask is None:

@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from baselines.base import Policy, register_policy
-from baselines.common import decode, reset_mask, unit, wrap
+from baselines.common import decode, scenario_reset, unit, wrap
 from baselines.guidance import mix_commands
 from baselines.oracle_plan import (
     NO_PASSAGE,
@@ -249,12 +249,9 @@ class OraclePolicy(Policy):
 
     def reset(self, obs: np.ndarray, infos: Sequence[dict[str, Any]] | None = None,
               scenarios: Sequence[Any] | None = None, mask: np.ndarray | None = None) -> None:
-        arr = self.check_obs(obs)
+        arr, robots = scenario_reset(self, obs, scenarios, mask, self.n,
+                                     "the oracle plans on the whole map")
         n = arr.shape[0]
-        if scenarios is None or len(scenarios) != n:
-            raise ValueError(f"{self.name}: reset needs the scenario of each of the {n} robots "
-                             "(the oracle plans on the whole map)")
-        robots = reset_mask(mask, n) if n == self.n else np.ones(n, dtype=bool)
         if n != self.n:
             self._resize(n)
         dec = decode(self, arr, self.max_range_m)

@@ -299,17 +299,23 @@ def _md_tracks(lb: Leaderboard, results: Sequence[ResultsFile], scenario: str | 
     return lines
 
 
-def _md_table3(lb: Leaderboard) -> list[str]:
-    t3 = table3_data(lb)
-    if not t3:
-        return []
-    lines = ["## Table 3 (`table3`): ours beside the paper", "", PAPER_NOTE, ""]
+def table3_rows(lb: Leaderboard) -> list[list[str]]:
+    """The Table 3 comparison's cells (:func:`_table3_headers`): per method ours beside
+    the paper's for every metric, then our ideal error and success; [] without table3."""
     rows = []
-    for _, label, ours, paper in t3:
+    for _, label, ours, paper in table3_data(lb):
         row = [label]
         for m in TABLE3_METRICS:
             row += [ours[m], paper.get(m, "–")]
         rows.append([*row, ours["max_ideal_error_m"], ours["success"]])
+    return rows
+
+
+def _md_table3(lb: Leaderboard) -> list[str]:
+    rows = table3_rows(lb)
+    if not rows:
+        return []
+    lines = ["## Table 3 (`table3`): ours beside the paper", "", PAPER_NOTE, ""]
     lines += _md_table(_table3_headers(), rows) + [""]
     variants = variants_data(lb)
     if variants:
@@ -541,15 +547,9 @@ def _html_table(table_id: str, headers: Sequence[str], rows: Sequence[Sequence[s
 
 
 def _html_table3(lb: Leaderboard) -> str:
-    rows = table3_data(lb)
-    if not rows:
+    body = table3_rows(lb)
+    if not body:
         return ""
-    body = []
-    for _, label, ours, paper in rows:
-        row = [label]
-        for m in TABLE3_METRICS:
-            row += [ours[m], paper.get(m, "–")]
-        body.append([*row, ours["max_ideal_error_m"], ours["success"]])
     paper_columns = [2 + 2 * k for k in range(len(TABLE3_METRICS))]
     parts = ['<h2 id="table3">Table 3 (<code>table3</code>): ours beside the paper</h2>',
              f'<p class="note">{_e(PAPER_NOTE)}</p>',
