@@ -100,7 +100,7 @@ class OraclePolicy(Policy):
     """Plans around the known map, times its passage past the known movers, tracks it."""
 
     name = "oracle"
-    version = "1"
+    version = "2"
     needs_scenarios = True
     #: knows every obstacle's state and motion: never ranked with sensor-only policies
     privileged = True
@@ -475,14 +475,15 @@ class OraclePolicy(Policy):
         by the crab angle that gives the thrust, forward or backward, the needed force
         across the plan; at most ``crab_max_rad``. The thrust's sign and the backing up
         switch with hysteresis, so that the hull does not swing round when the force
-        along the plan changes sign."""
+        along the plan changes sign; the thrust's grows with the force across the plan,
+        where a flip swings the hull through twice the crab angle."""
         cfg = self.cfg
         self.backing = np.where(self.backing, speed < 0.01, speed < -0.03)
         axis = unit(np.where(self.backing[:, None], -tangent[:, :2], tangent[:, :2]))
         normal = np.stack([-axis[:, 1], axis[:, 0]], axis=1)
         f_along = np.einsum("ni,ni->n", force[:, :2], axis)
         f_across = np.einsum("ni,ni->n", force[:, :2], normal)
-        h = cfg.thrust_sign_hysteresis_n
+        h = cfg.thrust_sign_hysteresis_n + cfg.thrust_sign_hysteresis_across * np.abs(f_across)
         self.pushing = np.where(self.pushing, f_along > -h, f_along > h)
         sign = np.where(self.pushing, 1.0, -1.0)
         floor = np.abs(f_across) / math.tan(cfg.crab_max_rad)

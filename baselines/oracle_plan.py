@@ -92,7 +92,8 @@ class OracleConfig:
     max_pitch_rad: float = 0.45
     max_yaw_command: float = 0.6
     crab_max_rad: float = 1.0  # the hull turns from the plan at most this far ...
-    thrust_sign_hysteresis_n: float = 0.2  # ... and flips its thrust past this force
+    thrust_sign_hysteresis_n: float = 0.2  # ... and flips its thrust past this force ...
+    thrust_sign_hysteresis_across: float = 0.45  # ... plus this times the force across
     # the safety filter on the desired velocity: closing on an obstacle's (or a wall's)
     # surface at most this rate per m of clearance beyond ``safety_floor_m`` ...
     safety_rate_per_s: float = 0.3

@@ -127,3 +127,22 @@ def test_the_safety_filter_stops_closing_on_a_post_but_not_passing_it():
     assert head_on[0, 0] == pytest.approx(cfg.safety_rate_per_s * (gap - cfg.safety_floor_m))
     along = oracle._safe_velocity(pos, np.array([[0.0, 0.2, 0.0]]))  # tangential: untouched
     np.testing.assert_allclose(along, [[0.0, 0.2, 0.0]], atol=1e-6)
+
+
+def test_the_thrust_sign_holds_while_the_force_is_mostly_across_the_plan():
+    """Flipping the thrust swings the hull through twice the crab angle; with the force
+    mostly across the plan (holding station in a cross current) a small change of its
+    component along the plan must not flip it, a force mostly backward must."""
+    oracle = make_policy("oracle")
+    oracle.reset(np.zeros((1, oracle.obs_dim)), scenarios=[load_scenario("table3")])
+    cfg = oracle.cfg
+    tangent, speed = np.array([[1.0, 0.0, 0.0]]), np.zeros(1)
+    across = 1.0  # N, to port of the plan
+    slightly_back = -(cfg.thrust_sign_hysteresis_n + 0.1)  # past the fixed hysteresis alone
+    assert cfg.thrust_sign_hysteresis_n + cfg.thrust_sign_hysteresis_across * across \
+        > -slightly_back
+    forward = oracle._crab_heading(np.array([[0.3, across, 0.0]]), tangent, speed)
+    held = oracle._crab_heading(np.array([[slightly_back, across, 0.0]]), tangent, speed)
+    assert oracle.pushing[0] and held[0] == pytest.approx(forward[0], abs=0.35)
+    flipped = oracle._crab_heading(np.array([[-3.0, across, 0.0]]), tangent, speed)
+    assert not oracle.pushing[0] and flipped[0] < 0.0 < forward[0]
