@@ -629,3 +629,29 @@ def test_an_rl_zoo_run_folder_loads_with_its_statistics_and_a_bare_zip_warns(tmp
     shutil.copy(run / "final_model.zip", bare / "model.zip")
     with pytest.warns(UserWarning, match="no observation statistics"):
         assert load_agent_file(bare / "model.zip", trust=True).obs_mean is None
+
+
+def test_a_squashed_gsde_ppo_exports_and_acts_as_sb3_predicts(tmp_path):
+    """ppo-sde.yml's policy (gSDE, tanh-squashed): the exported agent rebuilds the same
+    network (squash_output needs use_sde beside it) and acts as SB3's deterministic
+    predict does, inside [-1, 1] without clipping."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    from train.export import export_agent
+
+    cfg = load_config("ppo", Path("train/hyperparams/ppo-sde.yml"))
+    assert cfg.hyperparams["use_sde"] and cfg.hyperparams["policy_kwargs"]["squash_output"]
+    kwargs = {**cfg.hyperparams, "n_steps": 64, "batch_size": 32,
+              "policy_kwargs": {**cfg.hyperparams["policy_kwargs"], "net_arch": [8]}}
+    model = PPO("MlpPolicy", gym.make("SUR-Obstacles-v1", scenario="table3"), seed=0,
+                device="cpu", **kwargs)
+    with torch.no_grad():  # a mean far beyond the bounds, as a trained surge head has
+        model.policy.action_net.bias.fill_(3.0)
+    agent = load_agent_dir(export_agent(model, None, tmp_path / "sde", {"name": "sde"}))
+    obs = np.random.default_rng(0).normal(size=(6, agent.obs_dim))
+    expected, _ = model.policy.predict(obs.astype(np.float32), deterministic=True)
+    ours = agent.act(obs)
+    np.testing.assert_allclose(ours, expected, atol=1e-6)
+    assert np.all(np.abs(ours) < 1.0) and np.all(ours > 0.99)  # tanh(3 + ...), not a clip
