@@ -4,8 +4,8 @@ The **dev set** (:func:`dev_episodes`):
 
 - procedural layouts ``procedural-{easy,medium,hard}@<seed>``, layout seeds 500000-500199;
 - variants of the six paper scenarios (``sur_gym.scenarios.variants``): the mirror image,
-  the static obstacles shifted +-0.15 m and +-0.3 m sideways, and perturbed layouts with
-  perturbation seeds 500000 and up;
+  the static obstacles shifted +-0.15 m and +-0.3 m sideways (:data:`DEV_SHIFTS_M`), and
+  perturbed layouts with perturbation seeds 500000 and up;
 - episode seeds 90000 and up everywhere.
 
 Never used here: the leaderboard's suites (``eval/suites/*.yaml``: their layouts), its
@@ -13,8 +13,12 @@ episode seeds (0-9, 1000-1009, 2000-2009, 3000-3009, 4000-4009), and the paper s
 as shipped (unvaried), whatever the seed. :func:`check_dev_episode` refuses them.
 
 The **test set** (:func:`test_episodes`, for the report, never for a choice): the paper
-scenarios as shipped and their mirrored, shifted and perturbed variants (perturbation
-seeds 100-109), episode seeds 0-9.
+scenarios as shipped and variants whose geometry the dev set never contains: the static
+obstacles shifted +-0.1, +-0.2 and +-0.25 m (:data:`TEST_SHIFTS_M`), perturbed layouts
+with perturbation seeds 100-109, and the mirror images of those shifts and of the first
+five perturbations (not the plain mirror image: the dev set has it); episode seeds 0-9.
+Its groups are the kinds of variant (``<name>~mirrored``, ``~shifted``, ``~perturbed``;
+a mirrored shift counts as mirrored).
 
 **Tuning** (:func:`tune`) is a coordinate search with a fixed budget: for each parameter
 in :data:`SEARCH_SPACE` in turn, every candidate value is evaluated with the others held
@@ -56,7 +60,9 @@ from sur_gym.scenarios.variants import mirrored, perturbed, shifted
 LEADERBOARD_SEEDS = frozenset(s for base in (0, 1000, 2000, 3000, 4000)
                               for s in range(base, base + 10))
 TEST_PERTURB_SEEDS = range(100, 110)
-SHIFTS_M = (-0.3, -0.15, 0.15, 0.3)
+DEV_SHIFTS_M = (-0.3, -0.15, 0.15, 0.3)  # what the frozen defaults were tuned on
+TEST_SHIFTS_M = (-0.25, -0.2, -0.1, 0.1, 0.2, 0.25)  # none of them a dev shift
+TEST_MIRRORED_PERTURBATIONS = 5
 LEVELS = ("easy", "medium", "hard")
 
 
@@ -80,19 +86,37 @@ def check_dev_episode(scenario: Any, seed: int) -> None:
         raise ValueError(f"'{scenario}' is a leaderboard layout")
 
 
-def paper_variants(scenario: Scenario, perturb_seeds: Iterable[int]) -> list[Scenario]:
-    """The mirror image, the sideways shifts and the perturbations of ``scenario`` that
-    are valid scenarios (a shift that pushes an obstacle out of the pool is left out)."""
-    out = [mirrored(scenario)]
+def paper_variants(scenario: Scenario, perturb_seeds: Iterable[int],
+                   shifts_m: Sequence[float], mirror_plain: bool = True,
+                   mirror_shifts: bool = False,
+                   mirrored_perturbations: int = 0) -> list[Scenario]:
+    """Variants of ``scenario`` that are valid scenarios (a shift that pushes an obstacle
+    out of the pool is left out): its mirror image if ``mirror_plain``, its static
+    obstacles shifted by each of ``shifts_m`` (each followed by its mirror image if
+    ``mirror_shifts``), its perturbations with ``perturb_seeds``, then the mirror images of
+    the first ``mirrored_perturbations`` of them."""
+    out = [mirrored(scenario)] if mirror_plain else []
     if any(not ob.is_moving for ob in scenario.obstacles):
-        for offset in SHIFTS_M:
+        for offset in shifts_m:
             try:
-                out.append(shifted(scenario, offset))
+                variant = shifted(scenario, offset)
             except ValueError:
-                pass
+                continue
+            out += [variant, mirrored(variant)] if mirror_shifts else [variant]
     if scenario.obstacles:
-        out += [perturbed(scenario, seed) for seed in perturb_seeds]
+        perturbations = [perturbed(scenario, seed) for seed in perturb_seeds]
+        out += perturbations + [mirrored(p) for p in perturbations[:mirrored_perturbations]]
     return out
+
+
+def variant_kind(name: str) -> str:
+    """``mirrored``, ``shifted`` or ``perturbed``, from a variant's name (a mirrored shift
+    or perturbation is ``mirrored``)."""
+    for mark, kind in (("~mirror", "mirrored"), ("~shift", "shifted"),
+                       ("~perturb", "perturbed")):
+        if mark in name:
+            return kind
+    raise ValueError(f"'{name}' is not the name of a variant")
 
 
 def dev_episodes(layouts_per_level: int = 200, perturbations: int = 10,
@@ -106,7 +130,7 @@ def dev_episodes(layouts_per_level: int = 200, perturbations: int = 10,
                         f"procedural-{level}"))
     for name in SHIPPED_SCENARIOS:
         base = load_scenario(name)
-        for variant in paper_variants(base, DEV_LAYOUT_SEEDS[:perturbations]):
+        for variant in paper_variants(base, DEV_LAYOUT_SEEDS[:perturbations], DEV_SHIFTS_M):
             for k in range(episodes_per_variant):
                 out.append((variant, DEV_EPISODE_SEED + k, f"{name}~variants"))
     for scenario, seed, _ in out:
@@ -115,14 +139,17 @@ def dev_episodes(layouts_per_level: int = 200, perturbations: int = 10,
 
 
 def test_episodes(episodes: int = 10) -> list[tuple[Any, int, str]]:
-    """The held-out report's episodes: each paper scenario as shipped (group ``paper``)
-    and its variants (group ``<name>~variants``), episode seeds 0..episodes-1."""
+    """The held-out report's episodes: each paper scenario as shipped (group ``<name>``)
+    and its held-out variants (groups ``<name>~<kind>``, :func:`variant_kind`), episode
+    seeds 0..episodes-1."""
     out = []
     for name in SHIPPED_SCENARIOS:
-        base = load_scenario(name)
         out += [(name, k, name) for k in range(episodes)]
-        for variant in paper_variants(base, TEST_PERTURB_SEEDS):
-            out += [(variant, k, f"{name}~variants") for k in range(episodes)]
+        for variant in paper_variants(load_scenario(name), TEST_PERTURB_SEEDS, TEST_SHIFTS_M,
+                                      mirror_plain=False, mirror_shifts=True,
+                                      mirrored_perturbations=TEST_MIRRORED_PERTURBATIONS):
+            group = f"{name}~{variant_kind(variant.name)}"
+            out += [(variant, k, group) for k in range(episodes)]
     return out
 
 
@@ -145,11 +172,20 @@ def evaluate(make_policy: Callable[[], Any], episodes: Sequence[tuple[Any, int, 
             "collision_rate": float(np.mean([r["collisions"] > 0 for r in rows])),
             "time_s": float(np.mean([r["time_s"] for r in rows])),
             "failed": [f"{r['scenario']}#{r['seed']}" for r in rows if not r["success"]],
+            "per_scenario": _per_scenario(rows),
         }
     out["score"] = score(out["groups"])
     if hasattr(policy, "avoidance_shares"):
         out["avoidance_shares"] = policy.avoidance_shares()
     return out
+
+
+def _per_scenario(rows: list[dict]) -> dict[str, float]:
+    """Success rate of each scenario (variant) among ``rows``."""
+    by: dict[str, list[bool]] = {}
+    for r in rows:
+        by.setdefault(r["scenario"], []).append(bool(r["success"]))
+    return {name: float(np.mean(ok)) for name, ok in by.items()}
 
 
 def score(groups: dict[str, dict]) -> float:
@@ -248,6 +284,9 @@ def _print_groups(res: dict[str, Any]) -> None:
         print(f"{group:28s} {g['success_rate']:6.1%} of {g['episodes']:4d}  "
               f"time {g['time_s']:6.1f} s  failed: {', '.join(g['failed'][:6])}"
               f"{' ...' if len(g['failed']) > 6 else ''}")
+        if len(g["per_scenario"]) > 1:
+            worst = min(g["per_scenario"], key=g["per_scenario"].get)
+            print(f"{'':28s} worst variant {worst} {g['per_scenario'][worst]:.0%}")
     print(f"score {res['score']:.4f}")
     if "avoidance_shares" in res:
         print("avoidance shares of the acceleration:", res["avoidance_shares"])

@@ -162,10 +162,9 @@ def test_the_dev_set_shares_nothing_with_the_test_set():
     assert all(seed >= 90000 for _, seed, _ in dev)
     test = test_episodes(1)
     test_names = {s if isinstance(s, str) else s.name for s, _, _ in test}
-    # the mirrored and shifted layouts are in both, with other episode seeds; the
-    # perturbed (new) layouts are not shared at all
+    # no variant is shared (by geometry: tests/test_suites.py), nor an episode seed
     assert all(seed < 90000 for _, seed, _ in test)
-    assert not {n for n in names & test_names if "perturb" in n}
+    assert not names & test_names
     with pytest.raises(ValueError, match="dev seed"):
         check_dev_episode("procedural-easy@500000", 3)
     with pytest.raises(ValueError, match="test scenario"):

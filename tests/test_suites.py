@@ -134,6 +134,26 @@ def test_no_leaderboard_layout_is_one_the_baselines_were_tuned_on(suites):
     assert protocol <= LEADERBOARD_SEEDS  # the tuner refuses every seed the board uses
 
 
+def test_no_held_out_variant_has_the_geometry_of_a_dev_variant():
+    # the held-out report's mirrored, shifted and perturbed layouts must be layouts the
+    # tuning never saw: compared by geometry, not by name (the plain mirror image and the
+    # +-0.15/0.3 m shifts are dev layouts and must not come back under the test's seeds)
+    from eval.suites import DEV_LAYOUT_SEEDS
+    from eval.tune_baselines import TEST_PERTURB_SEEDS, dev_episodes, test_episodes
+
+    dev = {geometry(s): s.name for s, _, _ in dev_episodes(layouts_per_level=0)
+           if not isinstance(s, str)}
+    test = [(load_scenario(s) if isinstance(s, str) else s, g)  # str: a shipped scenario
+            for s, _, g in test_episodes(1)]
+    groups = {g for _, g in test}
+    for name in ("table3", "case2_static", "case3_moving", "pool_obstacles"):
+        assert {f"{name}~mirrored", f"{name}~shifted", f"{name}~perturbed"} <= groups
+    for scenario, _ in test:
+        assert geometry(scenario) not in dev, (scenario.name, dev.get(geometry(scenario)))
+    # the perturbation seeds differ, so do the draws at any --perturbations
+    assert not set(TEST_PERTURB_SEEDS) & set(DEV_LAYOUT_SEEDS)
+
+
 def test_rejected_layouts_are_not_loaded(tmp_path):
     (tmp_path / "s.yaml").write_text(
         "schema: sur-suite/1\nname: s\nscenarios: [table3]\nrejected: [not-a-scenario]\n")
