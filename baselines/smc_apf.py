@@ -94,6 +94,12 @@ def sliding_acceleration(z1: np.ndarray, z1_dot: np.ndarray, ref_ddot: np.ndarra
     return accel, s
 
 
+#: SMC-APF's side rules: a latched side is switched only when it needs 2 rad more turn
+#: than the other (tuned on the dev set, docs/baselines.md; the shared default 1.2 let the
+#: robot switch back and forth where the path passes a post on its narrow side)
+SIDES = SideConfig(switch_rad=2.0)
+
+
 @dataclasses.dataclass(frozen=True)
 class SMCAPFConfig:
     """All SMC-APF parameters (documented in docs/baselines.md)."""
@@ -118,7 +124,7 @@ class SMCAPFConfig:
     hold_depth_speed_mps: float = 0.04  # ... creeping at least this fast
     surface_climb_gain: float = 5.0  # 1/m: climb share allowed per m of depth margin
     guidance: GuidanceConfig = GuidanceConfig()
-    avoidance: AvoidanceConfig = AvoidanceConfig(vertical=VerticalConfig())
+    avoidance: AvoidanceConfig = AvoidanceConfig(side=SIDES, vertical=VerticalConfig())
 
 
 class SMCAPFPolicy(GuidedController):
@@ -255,7 +261,8 @@ class SMCAPFPolicy(GuidedController):
 #: sonar map (the obstacle is what the current reading shows), no look round before
 #: choosing a side, no vertical probe-and-climb. docs/baselines.md lists what remains.
 PAPER_ONLY = SMCAPFConfig(avoidance=AvoidanceConfig(
-    memory=MemoryConfig(persistent=False), side=SideConfig(scan_rad=0.0), vertical=None))
+    memory=MemoryConfig(persistent=False), side=dataclasses.replace(SIDES, scan_rad=0.0),
+    vertical=None))
 
 
 class SMCAPFPaperPolicy(SMCAPFPolicy):

@@ -211,6 +211,7 @@ SEARCH_SPACE: dict[str, dict[str, tuple]] = {
         "avoidance.encounter.lane_pass_m": (0.0, 0.6, 1.2),
         "avoidance.vertical": (VerticalConfig(), None),
         "cruise_speed_mps": (0.2, 0.24),
+        "avoidance.side.switch_rad": (1.2, 1.6, 2.0, 2.5, 3.2),  # added later (docs)
     },
     # PID and FC share the avoidance layer; their own gains keep their defaults
     "pid": {

@@ -131,6 +131,20 @@ def test_the_map_drops_the_places_an_echo_did_not_come_from():
     assert np.abs(dropped[:, 1]).max() < 0.3
 
 
+def test_a_latched_side_switches_only_past_the_margin_and_smc_apf_uses_two_rad():
+    # a latched port side that has become 1.5 rad costlier than starboard: the shared
+    # default margin (1.2 rad) switches, SMC-APF's (2.0 rad, tuned on dev) keeps it
+    for margin, expected in ((1.2, -1.0), (2.0, 1.0)):
+        chooser = _chooser(scan_rad=0.0, switch_rad=margin)
+        assert _choose(chooser, 0.3, 1.5) == 1.0  # port chosen: clearly less turn
+        assert _choose(chooser, 2.0, 0.5) == expected
+        assert _choose(chooser, 2.6, 0.5) == -1.0  # 2.1 rad more: both switch
+    smc = baselines.make_policy("smc-apf").sides.cfg
+    paper = baselines.make_policy("smc-apf-paper").sides.cfg
+    assert smc.switch_rad == paper.switch_rad == 2.0
+    assert baselines.make_policy("pid").sides.cfg.switch_rad == 1.2  # the shared default
+
+
 def test_smc_apf_paper_is_the_paper_method_without_our_additions():
     paper = baselines.make_policy("smc-apf-paper")
     full = baselines.make_policy("smc-apf")
