@@ -40,6 +40,31 @@ def _nearest_point(rel, valid, band, idx, dist):
                     idx[i], dist[i] = k, d
 
 
+def blocking_point(course: np.ndarray, rel: np.ndarray, valid: np.ndarray, r_a: float,
+                   r_s: float, vertical_band_m: float, fallback: np.ndarray) -> np.ndarray:
+    """Index [n] of the nearest point within ``r_s`` whose tangent cone (Fig. 4) holds
+    ``course`` [n] (rad): the obstacle that blocks the way, not a wall beside the robot;
+    ``fallback`` [n] where none blocks."""
+    idx = np.array(fallback, dtype=np.int64)
+    if rel.shape[1]:
+        _blocking_point(np.ascontiguousarray(course, dtype=float), rel, valid, float(r_a),
+                        float(r_s), float(vertical_band_m), idx)
+    return idx
+
+
+@numba.njit(cache=True)
+def _blocking_point(course, rel, valid, r_a, r_s, band, idx):
+    for i in range(rel.shape[0]):
+        best = np.inf
+        for k in range(rel.shape[1]):
+            d_h = np.hypot(rel[i, k, 0], rel[i, k, 1])
+            if not valid[i, k] or d_h >= r_s or abs(rel[i, k, 2]) >= band or d_h <= 1e-6:
+                continue
+            rel_ang = wrap_scalar_rad(np.arctan2(rel[i, k, 1], rel[i, k, 0]) - course[i])
+            if abs(rel_ang) < np.arcsin(min(r_a / d_h, 1.0)) and d_h < best:
+                best, idx[i] = d_h, k
+
+
 def tangent_deflection(course: np.ndarray, rel: np.ndarray, valid: np.ndarray, r_a: float,
                        r_s: float, vertical_band_m: float, iterations: int = 4
                        ) -> tuple[np.ndarray, np.ndarray]:
@@ -87,10 +112,11 @@ def _tangent_deflection(course, rel, valid, r_a, r_s, band, iterations, d_left, 
 def closed_sides(rel: np.ndarray, valid: np.ndarray, near_idx: np.ndarray,
                  course: np.ndarray, own_width_m: float, passage_m: float, window_m: float,
                  vertical_band_m: float) -> np.ndarray:
-    """[n, 2] bool: is the port (0) / starboard (1) side of the nearest point closed?
+    """[n, 2] bool: is the port (0) / starboard (1) side of point ``near_idx`` (the
+    controllers pass :func:`blocking_point`) closed?
     A side is closed when another point lies on it, laterally (across the course)
-    between ``own_width_m`` and ``passage_m`` from the nearest point and within
-    ``window_m`` of it along the course (walls, a second obstacle)."""
+    between ``own_width_m`` and ``passage_m`` from that point and within ``window_m``
+    of it along the course (walls, a second obstacle)."""
     out = np.zeros((rel.shape[0], 2), dtype=bool)
     if rel.shape[1]:
         _closed_sides(rel, valid, near_idx, np.ascontiguousarray(course, dtype=float),
@@ -162,7 +188,7 @@ class SideChooser:
        ``target_side_rad`` or more off the point's bearing, else the side on which the
        path ahead (the observation's lookahead point) passes (``path_side_rad``);
     4. *smaller turn*: the side that needs the smaller turn, however small the difference;
-    5. away from the bearing of the nearest point (an exact tie of 1-4).
+    5. away from the bearing of the blocking point (an exact tie of 1-4).
 
     The choice is kept while points block and for ``hold_s`` after, unless the latched
     side becomes much more costly than the other (``switch_rad``)."""

@@ -42,6 +42,7 @@ from baselines.avoidance import (
     EncounterConfig,
     SideChooser,
     SideConfig,
+    blocking_point,
     closed_sides,
     nearest_point,
     tangent_deflection,
@@ -309,9 +310,13 @@ class GuidedController(Policy):
         # a mover that has passed ends the encounter: the side is chosen afresh
         self.sides.reset((mode == CLEAR) & (before != CLEAR))
         nearest_idx, nearest_m = nearest_point(rel, valid, av.vertical_band_m)
-        near_rel = rel[np.arange(dec.n), nearest_idx] if rel.shape[1] else np.zeros((dec.n, 3))
+        # the side rules look at the point that blocks the course (a post ahead), not at
+        # a nearer wall beside the robot, whose far side is always "closed" by the post
+        block_idx = blocking_point(course, rel, valid & av.react, av.r_a_m, av.r_s_m,
+                                   av.vertical_band_m, nearest_idx)
+        near_rel = rel[np.arange(dec.n), block_idx] if rel.shape[1] else np.zeros((dec.n, 3))
         sc = self.sides.cfg
-        closed = closed_sides(rel, valid & av.react, nearest_idx, course, sc.own_width_m,
+        closed = closed_sides(rel, valid & av.react, block_idx, course, sc.own_width_m,
                               2.0 * av.r_a_m, sc.gap_window_m, av.vertical_band_m)
         # never scan in a mover's lane; a look ends first
         side = self.sides.choose(d_left, d_right, closed,
@@ -342,7 +347,7 @@ class GuidedController(Policy):
                 "watch_dir": np.where(creep[:, None], watch_dir, direction)}
 
     def _path_side(self, near_rel: np.ndarray, dec: Decoded) -> np.ndarray:
-        """Side rule 3 (+1 port, -1 starboard, 0 none): the side of the nearest point on
+        """Side rule 3 (+1 port, -1 starboard, 0 none): the side of the blocking point on
         which the target lies (if ``target_side_rad`` or more off its bearing), else the
         side on which the path ahead (the lookahead point) passes (``path_side_rad``)."""
         cfg = self.sides.cfg
@@ -358,7 +363,7 @@ class GuidedController(Policy):
 
     def _away_side(self, direction: np.ndarray, near_rel: np.ndarray,
                    reading_m: np.ndarray) -> np.ndarray:
-        """Side rule 5: away from the nearest point's side of the course; an exact tie
+        """Side rule 5: away from the blocking point's side of the course; an exact tie
         (a point dead ahead on a noise-free run) is broken by the sensor's noise, the
         parity of the quantised reading, a fair coin that no layout can lean on."""
         cross = direction[:, 0] * near_rel[:, 1] - direction[:, 1] * near_rel[:, 0]

@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 
 import baselines
-from baselines.avoidance import SideChooser, SideConfig, apf_repulsion, closed_sides
+from baselines.avoidance import (
+    SideChooser,
+    SideConfig,
+    apf_repulsion,
+    blocking_point,
+    closed_sides,
+)
 from baselines.common import sensor_geometry
 from baselines.sonar_memory import MemoryConfig, SonarMemory
 from sur_gym.sensor import SensorConfig
@@ -72,6 +78,25 @@ def test_closed_sides_sees_a_wall_beside_the_obstacle():
     valid = np.ones((1, 3), dtype=bool)
     out = closed_sides(rel, valid, np.array([0]), np.array([0.0]), 0.35, 0.9, 1.2, 0.45)
     assert out.tolist() == [[False, True]]  # the point at +0.2 is the obstacle itself
+
+
+def test_the_side_rules_read_the_blocking_point_not_a_nearer_wall_beside():
+    # course +x; a wall point 0.5 m to starboard (nearest, but not in the way), a post
+    # 0.85 m ahead and 0.3 m to port (its tangent cone holds the course)
+    rel = np.array([[[0.0, -0.5, 0.0], [0.8, 0.3, 0.0]]])
+    valid = np.ones((1, 2), dtype=bool)
+    course = np.array([0.0])
+    block = blocking_point(course, rel, valid, 0.45, 1.1, 0.45, np.array([0]))
+    assert block.tolist() == [1]
+    # seen from the post, the wall closes starboard; seen from the wall, the post would
+    # "close" port, which mirrored the choice into the wall on the mirror image
+    assert closed_sides(rel, valid, block, course, 0.35, 0.9, 1.2, 0.45).tolist() == [
+        [False, True]]
+    assert closed_sides(rel, valid, np.array([0]), course, 0.35, 0.9, 1.2, 0.45).tolist() == [
+        [True, False]]
+    # nothing in the way: the fallback
+    assert blocking_point(np.array([np.pi]), rel, valid, 0.45, 1.1, 0.45,
+                          np.array([0])).tolist() == [0]
 
 
 def test_apf_repulsion_is_eq_37_as_an_acceleration():
