@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 
 import baselines
-from baselines.avoidance import SideChooser, SideConfig, apf_repulsion, closed_sides
+from baselines.avoidance import (
+    SideChooser,
+    SideConfig,
+    apf_repulsion,
+    blocking_point,
+    closed_sides,
+)
 from baselines.common import sensor_geometry
 from baselines.sonar_memory import MemoryConfig, SonarMemory
 from sur_gym.sensor import SensorConfig
@@ -74,6 +80,25 @@ def test_closed_sides_sees_a_wall_beside_the_obstacle():
     assert out.tolist() == [[False, True]]  # the point at +0.2 is the obstacle itself
 
 
+def test_the_side_rules_read_the_blocking_point_not_a_nearer_wall_beside():
+    # course +x; a wall point 0.5 m to starboard (nearest, but not in the way), a post
+    # 0.85 m ahead and 0.3 m to port (its tangent cone holds the course)
+    rel = np.array([[[0.0, -0.5, 0.0], [0.8, 0.3, 0.0]]])
+    valid = np.ones((1, 2), dtype=bool)
+    course = np.array([0.0])
+    block = blocking_point(course, rel, valid, 0.45, 1.1, 0.45, np.array([0]))
+    assert block.tolist() == [1]
+    # seen from the post, the wall closes starboard; seen from the wall, the post would
+    # "close" port, which mirrored the choice into the wall on the mirror image
+    assert closed_sides(rel, valid, block, course, 0.35, 0.9, 1.2, 0.45).tolist() == [
+        [False, True]]
+    assert closed_sides(rel, valid, np.array([0]), course, 0.35, 0.9, 1.2, 0.45).tolist() == [
+        [True, False]]
+    # nothing in the way: the fallback
+    assert blocking_point(np.array([np.pi]), rel, valid, 0.45, 1.1, 0.45,
+                          np.array([0])).tolist() == [0]
+
+
 def test_apf_repulsion_is_eq_37_as_an_acceleration():
     gamma, r_s = 0.01, 1.1
     rel = np.array([[0.45, 0.0, 0.0], [0.0, -0.8, 0.0], [1.2, 0.0, 0.0]])  # p_o - p
@@ -131,6 +156,20 @@ def test_the_map_drops_the_places_an_echo_did_not_come_from():
     assert np.abs(dropped[:, 1]).max() < 0.3
 
 
+def test_a_latched_side_switches_only_past_the_margin_and_smc_apf_uses_two_rad():
+    # a latched port side that has become 1.5 rad costlier than starboard: the shared
+    # default margin (1.2 rad) switches, SMC-APF's (2.0 rad, tuned on dev) keeps it
+    for margin, expected in ((1.2, -1.0), (2.0, 1.0)):
+        chooser = _chooser(scan_rad=0.0, switch_rad=margin)
+        assert _choose(chooser, 0.3, 1.5) == 1.0  # port chosen: clearly less turn
+        assert _choose(chooser, 2.0, 0.5) == expected
+        assert _choose(chooser, 2.6, 0.5) == -1.0  # 2.1 rad more: both switch
+    smc = baselines.make_policy("smc-apf").sides.cfg
+    paper = baselines.make_policy("smc-apf-paper").sides.cfg
+    assert smc.switch_rad == paper.switch_rad == 2.0
+    assert baselines.make_policy("pid").sides.cfg.switch_rad == 1.2  # the shared default
+
+
 def test_smc_apf_paper_is_the_paper_method_without_our_additions():
     paper = baselines.make_policy("smc-apf-paper")
     full = baselines.make_policy("smc-apf")
@@ -162,10 +201,9 @@ def test_the_dev_set_shares_nothing_with_the_test_set():
     assert all(seed >= 90000 for _, seed, _ in dev)
     test = test_episodes(1)
     test_names = {s if isinstance(s, str) else s.name for s, _, _ in test}
-    # the mirrored and shifted layouts are in both, with other episode seeds; the
-    # perturbed (new) layouts are not shared at all
+    # no variant is shared (by geometry: tests/test_suites.py), nor an episode seed
     assert all(seed < 90000 for _, seed, _ in test)
-    assert not {n for n in names & test_names if "perturb" in n}
+    assert not names & test_names
     with pytest.raises(ValueError, match="dev seed"):
         check_dev_episode("procedural-easy@500000", 3)
     with pytest.raises(ValueError, match="test scenario"):
