@@ -475,7 +475,7 @@ class OraclePolicy(Policy):
         by the crab angle that gives the thrust, forward or backward, the needed force
         across the plan; at most ``crab_max_rad``. The thrust's sign and the backing up
         switch with hysteresis, so that the hull does not swing round when the force
-        along the plan changes sign; the thrust's grows with the force across the plan,
+        along the plan changes sign; the thrust sign's grows with the force across the plan,
         where a flip swings the hull through twice the crab angle."""
         cfg = self.cfg
         self.backing = np.where(self.backing, speed < 0.01, speed < -0.03)
