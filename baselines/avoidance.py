@@ -40,57 +40,40 @@ def _nearest_point(rel, valid, band, idx, dist):
                     idx[i], dist[i] = k, d
 
 
-def blocking_point(course: np.ndarray, rel: np.ndarray, valid: np.ndarray, r_a: float,
-                   r_s: float, vertical_band_m: float, fallback: np.ndarray) -> np.ndarray:
-    """Index [n] of the nearest point within ``r_s`` whose tangent cone (Fig. 4) holds
-    ``course`` [n] (rad): the obstacle that blocks the way, not a wall beside the robot;
-    ``fallback`` [n] where none blocks."""
-    idx = np.array(fallback, dtype=np.int64)
-    if rel.shape[1]:
-        _blocking_point(np.ascontiguousarray(course, dtype=float), rel, valid, float(r_a),
-                        float(r_s), float(vertical_band_m), idx)
-    return idx
-
-
-@numba.njit(cache=True)
-def _blocking_point(course, rel, valid, r_a, r_s, band, idx):
-    for i in range(rel.shape[0]):
-        best = np.inf
-        for k in range(rel.shape[1]):
-            d_h = np.hypot(rel[i, k, 0], rel[i, k, 1])
-            if not valid[i, k] or d_h >= r_s or abs(rel[i, k, 2]) >= band or d_h <= 1e-6:
-                continue
-            rel_ang = wrap_scalar_rad(np.arctan2(rel[i, k, 1], rel[i, k, 0]) - course[i])
-            if abs(rel_ang) < np.arcsin(min(r_a / d_h, 1.0)) and d_h < best:
-                best, idx[i] = d_h, k
-
-
 def tangent_deflection(course: np.ndarray, rel: np.ndarray, valid: np.ndarray, r_a: float,
                        r_s: float, vertical_band_m: float, iterations: int = 4
-                       ) -> tuple[np.ndarray, np.ndarray]:
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Smallest turns (rad, >= 0) to port and to starboard that take ``course`` [n] (rad)
-    out of every tangent cone of the points within ``r_s`` (Fig. 4). Iterated, because
-    turning away from one point can turn into another."""
+    out of every tangent cone of the points within ``r_s`` (Fig. 4), iterated because
+    turning away from one point can turn into another; and the blocking point: the index
+    [n] of the nearest point whose cone holds ``course`` (-1 where none does), the
+    obstacle in the way rather than a wall beside the robot."""
     n = course.shape[0]
     d_left, d_right = np.zeros(n), np.zeros(n)
+    blocking = np.full(n, -1, dtype=np.int64)
     _tangent_deflection(np.ascontiguousarray(course, dtype=float), rel, valid, float(r_a),
-                        float(r_s), float(vertical_band_m), int(iterations), d_left, d_right)
-    return d_left, d_right
+                        float(r_s), float(vertical_band_m), int(iterations), d_left, d_right,
+                        blocking)
+    return d_left, d_right, blocking
 
 
 @numba.njit(cache=True)
-def _tangent_deflection(course, rel, valid, r_a, r_s, band, iterations, d_left, d_right):
+def _tangent_deflection(course, rel, valid, r_a, r_s, band, iterations, d_left, d_right,
+                        blocking):
     n, cap = valid.shape
     alpha = np.empty(cap)
     half = np.empty(cap)
     ok = np.zeros(cap, dtype=np.bool_)
     for i in range(n):
+        best = np.inf
         for k in range(cap):
             d_h = np.hypot(rel[i, k, 0], rel[i, k, 1])
             ok[k] = valid[i, k] and d_h < r_s and abs(rel[i, k, 2]) < band and d_h > 1e-6
             if ok[k]:
                 alpha[k] = np.arctan2(rel[i, k, 1], rel[i, k, 0])
                 half[k] = np.arcsin(min(r_a / d_h, 1.0))
+                if abs(wrap_scalar_rad(alpha[k] - course[i])) < half[k] and d_h < best:
+                    best, blocking[i] = d_h, k
         for side in (1.0, -1.0):
             total = 0.0
             for _ in range(iterations):
@@ -113,7 +96,7 @@ def closed_sides(rel: np.ndarray, valid: np.ndarray, near_idx: np.ndarray,
                  course: np.ndarray, own_width_m: float, passage_m: float, window_m: float,
                  vertical_band_m: float) -> np.ndarray:
     """[n, 2] bool: is the port (0) / starboard (1) side of point ``near_idx`` (the
-    controllers pass :func:`blocking_point`) closed?
+    controllers pass the blocking point of :func:`tangent_deflection`) closed?
     A side is closed when another point lies on it, laterally (across the course)
     between ``own_width_m`` and ``passage_m`` from that point and within ``window_m``
     of it along the course (walls, a second obstacle)."""

@@ -42,7 +42,6 @@ from baselines.avoidance import (
     EncounterConfig,
     SideChooser,
     SideConfig,
-    blocking_point,
     closed_sides,
     nearest_point,
     tangent_deflection,
@@ -300,8 +299,8 @@ class GuidedController(Policy):
         av = self.avoidance
         course = angle_of(direction)
         rel, valid = self.memory.relative(dec)
-        d_left, d_right = tangent_deflection(course, rel, valid & av.react, av.r_a_m,
-                                             av.r_s_m, av.vertical_band_m)
+        d_left, d_right, block_idx = tangent_deflection(course, rel, valid & av.react,
+                                                        av.r_a_m, av.r_s_m, av.vertical_band_m)
         before = self.encounter.mode.copy()
         if self.avoidance.watch_moving:
             mode = self.encounter.update(self.memory, dec, direction, dec.ranges_m[:, 0])
@@ -312,8 +311,7 @@ class GuidedController(Policy):
         nearest_idx, nearest_m = nearest_point(rel, valid, av.vertical_band_m)
         # the side rules look at the point that blocks the course (a post ahead), not at
         # a nearer wall beside the robot, whose far side is always "closed" by the post
-        block_idx = blocking_point(course, rel, valid & av.react, av.r_a_m, av.r_s_m,
-                                   av.vertical_band_m, nearest_idx)
+        block_idx = np.where(block_idx >= 0, block_idx, nearest_idx)
         near_rel = rel[np.arange(dec.n), block_idx] if rel.shape[1] else np.zeros((dec.n, 3))
         sc = self.sides.cfg
         closed = closed_sides(rel, valid & av.react, block_idx, course, sc.own_width_m,

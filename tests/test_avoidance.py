@@ -9,8 +9,8 @@ from baselines.avoidance import (
     SideChooser,
     SideConfig,
     apf_repulsion,
-    blocking_point,
     closed_sides,
+    tangent_deflection,
 )
 from baselines.common import sensor_geometry
 from baselines.sonar_memory import MemoryConfig, SonarMemory
@@ -86,7 +86,7 @@ def test_the_side_rules_read_the_blocking_point_not_a_nearer_wall_beside():
     rel = np.array([[[0.0, -0.5, 0.0], [0.8, 0.3, 0.0]]])
     valid = np.ones((1, 2), dtype=bool)
     course = np.array([0.0])
-    block = blocking_point(course, rel, valid, 0.45, 1.1, 0.45, np.array([0]))
+    block = tangent_deflection(course, rel, valid, 0.45, 1.1, 0.45)[2]
     assert block.tolist() == [1]
     # seen from the post, the wall closes starboard; seen from the wall, the post would
     # "close" port, which mirrored the choice into the wall on the mirror image
@@ -94,9 +94,8 @@ def test_the_side_rules_read_the_blocking_point_not_a_nearer_wall_beside():
         [False, True]]
     assert closed_sides(rel, valid, np.array([0]), course, 0.35, 0.9, 1.2, 0.45).tolist() == [
         [True, False]]
-    # nothing in the way: the fallback
-    assert blocking_point(np.array([np.pi]), rel, valid, 0.45, 1.1, 0.45,
-                          np.array([0])).tolist() == [0]
+    # nothing in the way: none (the controllers fall back to the nearest point)
+    assert tangent_deflection(np.array([np.pi]), rel, valid, 0.45, 1.1, 0.45)[2].tolist() == [-1]
 
 
 def test_apf_repulsion_is_eq_37_as_an_acceleration():
