@@ -281,50 +281,31 @@ class OraclePolicy(Policy):
 
     def _store(self, i: int, plan: np.ndarray, limits: np.ndarray, movers: np.ndarray) -> None:
         """Put robot ``i``'s plan and movers into the padded batch arrays (grown as needed)."""
-        points, width = len(plan), self.plan.shape[1]
-        if points > width:
-            pad = points - width
-            self.plan = np.concatenate([self.plan, np.repeat(self.plan[:, -1:], pad, 1)], 1)
-            self.speed_limit = np.concatenate(
-                [self.speed_limit, np.repeat(self.speed_limit[:, -1:], pad, 1)], 1)
-        count, slots = len(movers), self.movers.shape[1]
-        if count > slots:
-            self.movers = np.concatenate(
-                [self.movers, np.zeros((self.n, count - slots, OBSTACLE_FIELDS))], 1)
-            self.mover_mask = np.concatenate(
-                [self.mover_mask, np.zeros((self.n, count - slots), dtype=bool)], 1)
-            self.arrival_s = np.concatenate(
-                [self.arrival_s, np.zeros((self.n, count - slots))], 1)
+        points = len(plan)
+        if points > self.plan.shape[1]:  # a plan is padded with its end point
+            pad = ((0, 0), (0, points - self.plan.shape[1]))
+            self.plan = np.pad(self.plan, (*pad, (0, 0)), mode="edge")
+            self.speed_limit = np.pad(self.speed_limit, pad, mode="edge")
         self.plan[i, :points] = plan
         self.plan[i, points:] = plan[-1]
         self.speed_limit[i, :points] = limits
         self.speed_limit[i, points:] = limits[-1]
         self.spacing[i] = max(float(np.linalg.norm(plan[1] - plan[0])), 1e-9)
         self.plan_length[i] = self.spacing[i] * (points - 1)
-        self.movers[i] = 0.0
-        self.movers[i, :count] = movers
-        self.mover_mask[i] = False
-        self.mover_mask[i, :count] = True
+        self.movers, self.mover_mask = _put_rows(self.movers, self.mover_mask, i, movers)
+        self.arrival_s = _widened(self.arrival_s, len(movers))
         stroke = np.linalg.norm(movers[:, O_R:O_R + 3] - movers[:, O_Q:O_Q + 3], axis=1)
         self.arrival_s[i] = np.inf
-        self.arrival_s[i, :count] = np.where(movers[:, O_MOTION] == MOTION_LINEAR,
-                                             stroke / np.maximum(movers[:, O_SPEED], 1e-12),
-                                             np.inf)
+        self.arrival_s[i, :len(movers)] = np.where(
+            movers[:, O_MOTION] == MOTION_LINEAR,
+            stroke / np.maximum(movers[:, O_SPEED], 1e-12), np.inf)
 
     def _store_obstacles(self, i: int, scenario) -> None:
         """Robot ``i``'s obstacles (true shapes and motions) and box, for the safety filter."""
         rows = np.array([pack_obstacle(ob) for ob in scenario.obstacles],
                         dtype=float).reshape(-1, OBSTACLE_FIELDS)
-        count, slots = len(rows), self.obstacles.shape[1]
-        if count > slots:
-            self.obstacles = np.concatenate(
-                [self.obstacles, np.zeros((self.n, count - slots, OBSTACLE_FIELDS))], 1)
-            self.obstacle_mask = np.concatenate(
-                [self.obstacle_mask, np.zeros((self.n, count - slots), dtype=bool)], 1)
-        self.obstacles[i] = 0.0
-        self.obstacles[i, :count] = rows
-        self.obstacle_mask[i] = False
-        self.obstacle_mask[i, :count] = True
+        self.obstacles, self.obstacle_mask = _put_rows(self.obstacles, self.obstacle_mask,
+                                                       i, rows)
         self.box_lo[i], self.box_hi[i] = centre_box(scenario.bounds)
 
     def _safe_velocity(self, pos: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -536,6 +517,27 @@ class OraclePolicy(Policy):
                                  dec.theta)
         self.time_s += self.dt
         return mix_commands(surge, yaw, pitch)
+
+
+def _widened(arr: np.ndarray, width: int) -> np.ndarray:
+    """``arr`` [n, w, ...] with zeros appended along axis 1 up to ``width`` slots."""
+    if width <= arr.shape[1]:
+        return arr
+    pad = [(0, 0)] * arr.ndim
+    pad[1] = (0, width - arr.shape[1])
+    return np.pad(arr, pad)
+
+
+def _put_rows(rows: np.ndarray, mask: np.ndarray, i: int, new: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """Robot ``i``'s obstacle rows [K, F] into the padded batch ``rows`` [n, slots, F] and
+    its ``mask`` [n, slots] (both widened when K exceeds the slots)."""
+    rows, mask = _widened(rows, len(new)), _widened(mask, len(new))
+    rows[i] = 0.0
+    rows[i, :len(new)] = new
+    mask[i] = False
+    mask[i, :len(new)] = True
+    return rows, mask
 
 
 register_policy("oracle", OraclePolicy)
