@@ -331,7 +331,8 @@ class GuidedController(Policy):
         watch_dir = np.where(scanning[:, None], scan_dir, self.encounter.watch_dir)
         if self.vertical is not None:
             vmode = self.vertical.update(dec, self.memory, direction, mode == CRUISE,
-                                         nearest_m, av.r_s_m)
+                                         nearest_m, av.r_s_m,
+                                         look_ended=(before == LOOK) & (mode == CRUISE))
             probing = ((vmode == PROBE) | (vmode == CHECK)) & ~scanning
             holding = holding | probing
             watch_dir = np.where(probing[:, None], self.vertical.probe_direction(), watch_dir)

@@ -60,6 +60,12 @@ class VerticalConfig:
     level_rad: float = float(np.radians(10.0))  # probe only from about level flight ...
     level_path: float = 0.25  # ... along a path that climbs or dives less than this share
     min_room_m: float = 0.3  # climb room (depth minus the surface limit) needed
+    # a probe straight after a look that found the echo static may start as near as this,
+    # with stored points within R_s as long as none lies nearer than the echo itself
+    # (less jump_m); None: never. Why: an obstacle first seen within about R_s plus the
+    # look's creep (e.g. from the start) is otherwise never probed, because the look ends
+    # nearer than min_range_m and R_s to it. 0.8 chosen on the dev set (docs/baselines.md)
+    after_look_range_m: float | None = 0.8
     lost_samples: int = 3  # readings in a row without the watched echo: it is below
     jump_m: float = 0.3  # a reading this different from the watched one is another echo
     probe_timeout_s: float = 6.0
@@ -139,12 +145,15 @@ class VerticalAvoidance:
         return np.where((self.mode == OVER) & near, out, np.inf)
 
     def update(self, dec, memory, direction: np.ndarray, cruising: np.ndarray,
-               nearest_m: np.ndarray, free_m: float) -> np.ndarray:
+               nearest_m: np.ndarray, free_m: float,
+               look_ended: np.ndarray | None = None) -> np.ndarray:
         """Advance one step after the encounter update; returns the mode [n].
         ``direction`` [n, 3]: the desired (path) direction; ``cruising``: the encounter
         logic is neither looking nor yielding; ``nearest_m`` [n]: distance to the nearest
         stored obstacle point. A probe holds the heading, so it starts only with no stored
-        point nearer than ``free_m`` and is abandoned when one comes that near."""
+        point nearer than ``free_m`` and is abandoned when one comes that near.
+        ``look_ended`` [n]: the encounter's look at a new echo ended this step, static
+        (see ``after_look_range_m``)."""
         cfg, dt = self.cfg, self.dt
         reading = dec.ranges_m[:, 0]
         echo = reading < self.max_range - 1e-3
@@ -157,8 +166,12 @@ class VerticalAvoidance:
         on_route = echo & (along > 0) & (off < cfg.corridor_m)
         level = (np.abs(dec.theta) < cfg.level_rad) & (np.abs(direction[:, 2]) < cfg.level_path)
         free = nearest_m > free_m
+        min_range = np.full(len(reading), cfg.min_range_m)
+        if cfg.after_look_range_m is not None and look_ended is not None:
+            free = free | (look_ended & (nearest_m > reading - cfg.jump_m))
+            min_range = np.where(look_ended, cfg.after_look_range_m, min_range)
         start = ((self.mode == OFF) & on_route & cruising & level & free & (self.cooldown <= 0)
-                 & (reading > cfg.min_range_m) & (reading < cfg.max_range_m)
+                 & (reading > min_range) & (reading < cfg.max_range_m)
                  & (room > cfg.min_room_m))
         self.mode = np.where(start, PROBE, self.mode)
         self.t_mode = np.where(start, 0.0, self.t_mode)

@@ -120,9 +120,11 @@ def variant_kind(name: str) -> str:
 
 
 def dev_episodes(layouts_per_level: int = 200, perturbations: int = 10,
-                 episodes_per_variant: int = 3) -> list[tuple[Any, int, str]]:
+                 episodes_per_variant: int = 3,
+                 mirrored_variants: bool = False) -> list[tuple[Any, int, str]]:
     """(scenario, episode seed, group) triples of the dev set (see the module docstring);
-    the first ``layouts_per_level`` layout seeds of each level."""
+    the first ``layouts_per_level`` layout seeds of each level. ``mirrored_variants``
+    adds the mirror images of the dev shifts and perturbations (the wide dev set)."""
     out = []
     for level in LEVELS:
         for k, layout in enumerate(DEV_LAYOUT_SEEDS[:layouts_per_level]):
@@ -130,7 +132,10 @@ def dev_episodes(layouts_per_level: int = 200, perturbations: int = 10,
                         f"procedural-{level}"))
     for name in SHIPPED_SCENARIOS:
         base = load_scenario(name)
-        for variant in paper_variants(base, DEV_LAYOUT_SEEDS[:perturbations], DEV_SHIFTS_M):
+        for variant in paper_variants(
+                base, DEV_LAYOUT_SEEDS[:perturbations], DEV_SHIFTS_M,
+                mirror_shifts=mirrored_variants,
+                mirrored_perturbations=perturbations if mirrored_variants else 0):
             for k in range(episodes_per_variant):
                 out.append((variant, DEV_EPISODE_SEED + k, f"{name}~variants"))
     for scenario, seed, _ in out:
@@ -212,6 +217,7 @@ SEARCH_SPACE: dict[str, dict[str, tuple]] = {
         "avoidance.vertical": (VerticalConfig(), None),
         "cruise_speed_mps": (0.2, 0.24),
         "avoidance.side.switch_rad": (1.2, 1.6, 2.0, 2.5, 3.2),  # added later (docs)
+        "avoidance.vertical.after_look_range_m": (None, 1.0, 0.8, 0.6),  # added later
     },
     # PID and FC share the avoidance layer; their own gains keep their defaults
     "pid": {
@@ -301,6 +307,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--layouts", type=int, default=40, help="dev layouts per level")
     ap.add_argument("--perturbations", type=int, default=5)
     ap.add_argument("--episodes", type=int, default=3, help="episodes per variant")
+    ap.add_argument("--mirrored", action="store_true",
+                    help="dev/tune: add the mirror images of the dev shifts and perturbations")
     ap.add_argument("--budget", type=int, default=40, help="evaluations (tune)")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                     help="override a config field (dotted path, Python literal), dev/test")
@@ -320,7 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         res = evaluate(make, test_episodes(args.episodes))
         _print_groups(res)
     else:
-        eps = dev_episodes(args.layouts, args.perturbations, args.episodes)
+        eps = dev_episodes(args.layouts, args.perturbations, args.episodes, args.mirrored)
         if args.command == "dev":
             res = evaluate(make, eps)
             _print_groups(res)

@@ -198,16 +198,17 @@ def test_policies_are_configurable_dataclasses():
     assert policy.cfg.cruise_speed_mps == 0.15
 
 
-def _straight_run(obstacle: dict) -> dict:
-    """One SMC-APF episode along a straight 1 m deep path over or past ``obstacle``;
-    the highest hull centre, the vertical modes used and the outcome."""
+def _straight_run(obstacle: dict, config: SMCAPFConfig | None = None) -> dict:
+    """One SMC-APF episode (default config unless ``config``) along a straight 1 m deep
+    path over or past ``obstacle``; the highest hull centre, the vertical modes used and
+    the outcome."""
     scenario = {
         "schema": "sur-scenario/1", "name": "vertical_probe", "bounds": {"type": "open_water"},
         "robots": [{"name": "sur0", "path_m": [[0.0, 0.0, -1.0], [6.0, 0.0, -1.0]]}],
         "obstacles": [obstacle], "time_limit_s": 120.0,
     }
     env = gym.make(ENV_ID, scenario=scenario)
-    policy = baselines.make_policy("smc-apf")
+    policy = baselines.make_policy("smc-apf", config=config or SMCAPFConfig())
     obs, info = env.reset(seed=0)
     policy.reset(obs[None], [info])
     top_z, modes, done = -np.inf, set(), False
@@ -236,3 +237,22 @@ def test_smc_apf_climbs_over_a_low_block_and_goes_round_a_tall_post():
                           "radius_m": 0.6, "height_m": 3.0})  # z -3.0 .. 0.0
     assert post["reached"] and not post["collision"]
     assert OVER not in post["modes"]
+
+
+def test_smc_apf_probes_a_low_block_seen_first_from_near_after_its_look():
+    """A low block whose edge is 1.55 m from the start is seen at once; the look at it
+    (static or moving?) ends nearer than the probe's usual 1.2 m and R_s. The probe
+    straight after the look (``after_look_range_m``) must still find it low and fly
+    over; without it the robot never probes and grazes the block's top going round."""
+    from baselines.vertical import OVER
+
+    block = {"type": "cylinder", "name": "block", "center_m": [2.05, 0.1, -2.05],
+             "radius_m": 0.5, "height_m": 1.9}  # top at z = -1.1, under the hull
+    over = _straight_run(block)
+    assert over["reached"] and not over["collision"] and OVER in over["modes"]
+    assert over["top_z"] - 0.27 > -1.1  # the hull bottom cleared the top
+    cfg = SMCAPFConfig()
+    never = dataclasses.replace(cfg, avoidance=dataclasses.replace(
+        cfg.avoidance, vertical=dataclasses.replace(cfg.avoidance.vertical,
+                                                    after_look_range_m=None)))
+    assert OVER not in _straight_run(block, never)["modes"]

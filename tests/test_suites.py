@@ -119,7 +119,7 @@ def test_no_leaderboard_layout_is_one_the_baselines_were_tuned_on(suites):
     # by geometry (the table3 variants add weak noise to table3's geometry)
     from eval.tune_baselines import LEADERBOARD_SEEDS, dev_episodes
 
-    tuned = dev_episodes()
+    tuned = dev_episodes(mirrored_variants=True)  # the wide dev set: all the others too
     board = {geometry(load_scenario(spec)): (suite, spec) for suite in STANDARD_SUITES
              for spec in suites[suite].specs}
     names = {spec for suite in STANDARD_SUITES for spec in suites[suite].specs}
@@ -141,7 +141,8 @@ def test_no_held_out_variant_has_the_geometry_of_a_dev_variant():
     from eval.suites import DEV_LAYOUT_SEEDS
     from eval.tune_baselines import TEST_PERTURB_SEEDS, dev_episodes, test_episodes
 
-    dev = {geometry(s): s.name for s, _, _ in dev_episodes(layouts_per_level=0)
+    dev = {geometry(s): s.name
+           for s, _, _ in dev_episodes(layouts_per_level=0, mirrored_variants=True)
            if not isinstance(s, str)}
     test = [(load_scenario(s) if isinstance(s, str) else s, g)  # str: a shipped scenario
             for s, _, g in test_episodes(1)]
