@@ -2,7 +2,10 @@
 leaderboard suite): ``python scripts/dev_compare.py POLICY [POLICY ...] [--layouts N]``.
 
 Dev layouts: ``procedural-{medium,hard}@500000..`` (layout seeds 500000-500199, the dev
-range of docs/evaluation.md), one episode each with episode seed 90000.
+range of docs/evaluation.md), one episode each with episode seed 90000. With ``--paper K``
+also the dev set's variants of the paper scenarios (``eval.tune_baselines``: the mirror
+image, the dev shifts and K dev perturbations, each with its mirror image), two episodes
+each (seeds 90000, 90001); their figure is the mean of the variants' success rates.
 """
 
 from __future__ import annotations
@@ -23,7 +26,10 @@ def main() -> None:
     ap.add_argument("policies", nargs="+")
     ap.add_argument("--layouts", type=int, default=30, help="per level")
     ap.add_argument("--levels", default="medium,hard")
+    ap.add_argument("--paper", type=int, default=0, metavar="K",
+                    help="add the paper variants with K dev perturbations")
     args = ap.parse_args()
+    paper = _paper_variants(args.paper) if args.paper else []
     for name in args.policies:
         policy = load_policy(name, trust=True)
         start = time.perf_counter()
@@ -35,8 +41,36 @@ def main() -> None:
             ok = np.mean([r["metrics"]["success"] for r in rows])
             hit = np.mean([r["metrics"]["collisions"] > 0 for r in rows])
             cells.append(f"{level} {ok:.2f} (collisions {hit:.2f})")
+        if paper:
+            rows = run_mixed(policy, paper, max_batch=128, keep_trajectory=lambda k: False)
+            by: dict[str, list[bool]] = {}
+            for r in rows:
+                by.setdefault(r["scenario"], []).append(bool(r["metrics"]["success"]))
+            rates = [np.mean(v) for v in by.values()]
+            cells.append(f"paper variants {np.mean(rates):.2f} ({len(rates)} variants)")
         print(f"{name}: " + ", ".join(cells) + f" [{time.perf_counter() - start:.0f} s]",
               flush=True)
+
+
+def _paper_variants(perturbations: int) -> list[tuple[object, int]]:
+    from eval.tune_baselines import (
+        DEV_EPISODE_SEED,
+        DEV_LAYOUT_SEEDS,
+        DEV_SHIFTS_M,
+        check_dev_episode,
+        paper_variants,
+    )
+    from sur_gym.scenarios import SHIPPED_SCENARIOS, load_scenario
+
+    out = []
+    for name in SHIPPED_SCENARIOS:
+        for variant in paper_variants(load_scenario(name), DEV_LAYOUT_SEEDS[:perturbations],
+                                      DEV_SHIFTS_M, mirror_shifts=True,
+                                      mirrored_perturbations=perturbations):
+            for k in range(2):
+                check_dev_episode(variant, DEV_EPISODE_SEED + k)
+                out.append((variant, DEV_EPISODE_SEED + k))
+    return out
 
 
 if __name__ == "__main__":

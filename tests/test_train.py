@@ -170,6 +170,36 @@ def test_tightened_layouts_are_valid_and_near_the_surface():
     assert all(s.obstacles for s in cleared.pools[0] if not s.name.endswith("+clear"))
 
 
+def test_paper_like_layouts_vary_the_paper_scenarios_and_never_the_test_ones():
+    """``paper_fraction``: that share of resets draws from a pool of perturbed or mirrored
+    paper scenarios, none of them a shipped layout or a held-out report variant, and the
+    procedural pools (and their reset stream without it) stay as they were."""
+    from eval.tune_baselines import test_episodes
+    from sur_gym.scenarios import SHIPPED_SCENARIOS, load_scenario
+    from train.distribution import LayoutPool
+
+    pool = LayoutPool({"easy": 1.0}, 60, seed=3, paper_fraction=0.4)
+    plain = LayoutPool({"easy": 1.0}, 60, seed=3)
+    assert [s.to_dict() for s in pool.pools[0]] == [s.to_dict() for s in plain.pools[0]]
+    held_out = {s.name if hasattr(s, "name") else s for s, _, _ in test_episodes(1)}
+    names = [s.name for s in pool.paper_pool]
+    assert len(names) == 60 and not set(names) & (held_out | set(SHIPPED_SCENARIOS))
+    assert {n.split("~")[0] for n in names} == set(SHIPPED_SCENARIOS)  # all six drawn
+    assert 10 <= sum(n.endswith("~mirror-y") for n in names) <= 50
+    for s in pool.paper_pool:
+        base = load_scenario(s.name.split("~")[0])
+        assert len(s.obstacles) == len(base.obstacles)
+        if base.obstacles:  # moved: at least one obstacle centre differs
+            assert "~perturb@" in s.name
+            assert any(not np.allclose(a.center_m, b.center_m)
+                       for a, b in zip(s.obstacles, base.obstacles, strict=True))
+    rng = np.random.default_rng(0)
+    drawn = sum("~" in pool.sample(rng).name for _ in range(2000))
+    assert 700 <= drawn <= 900  # binomial(2000, 0.4): p < 1e-6 outside
+    with pytest.raises(ValueError, match="paper_fraction"):
+        LayoutPool({"easy": 1.0}, 5, seed=0, paper_fraction=1.0)
+
+
 def test_frame_stacked_agent_sees_what_vecframestack_gave_it_in_training(tmp_path):
     """The exported policy's own history must equal SB3's VecFrameStack over the same
     normalised observations, across an autoreset, or the agent acts on inputs it never saw."""

@@ -45,6 +45,9 @@ class DistributionSpec(_Model):
     one_way_fraction: float = Field(0.0, ge=0.0, le=1.0)
     # fraction of layouts with their obstacles removed (pure path tracking)
     clear_fraction: float = Field(0.0, ge=0.0, le=1.0)
+    # share of resets drawing a perturbed (and half the time mirrored) variant of a paper
+    # scenario instead of a procedural layout (train.distribution.paper_like)
+    paper_fraction: float = Field(0.0, ge=0.0, lt=1.0)
 
 
 class CurriculumStage(_Model):

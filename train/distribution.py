@@ -13,7 +13,20 @@ import copy
 import numpy as np
 
 from sur_gym.parameters import HULL_RADIUS_M
-from sur_gym.scenarios import Scenario, ScenarioError, ScenarioSource, generate_procedural
+from sur_gym.scenarios import (
+    SHIPPED_SCENARIOS,
+    Scenario,
+    ScenarioError,
+    ScenarioSource,
+    generate_procedural,
+    load_scenario,
+)
+from sur_gym.scenarios.variants import mirrored, perturbed
+
+#: perturbation seeds of the training pool's paper-like layouts are drawn from here: above
+#: the held-out report's (``eval.tune_baselines.TEST_PERTURB_SEEDS``, 100-109) and the dev
+#: set's (500000 and up) seeds, so that training never sees their layouts
+PAPER_PERTURB_SEEDS = (10**7, 2**31 - 1)
 
 
 def tighten(scenario: Scenario, rng: np.random.Generator) -> Scenario:
@@ -81,15 +94,38 @@ def clear(scenario: Scenario) -> Scenario:
     return Scenario.model_validate(d)
 
 
+def paper_like(rng: np.random.Generator) -> Scenario:
+    """A training layout like one of the paper's six scenarios (drawn uniformly): its
+    obstacles moved by :func:`sur_gym.scenarios.variants.perturbed` (up to 0.3 m along and
+    0.15 m across the path) with a seed from :data:`PAPER_PERTURB_SEEDS`, and with
+    probability 1/2 mirrored. Why: the procedural levels never show the paper's long
+    straight legs at 1 m depth (the target 13 m away at the start, beyond the generator's
+    range) nor its shallow pools, and a policy trained only on them meets those
+    observations first at evaluation. The shipped scenarios themselves and the held-out
+    report's variants are never drawn."""
+    base = load_scenario(SHIPPED_SCENARIOS[int(rng.integers(len(SHIPPED_SCENARIOS)))])
+    seed = int(rng.integers(*PAPER_PERTURB_SEEDS))
+    layout = perturbed(base, seed) if base.obstacles else base
+    mirror = rng.uniform() < 0.5
+    if mirror:
+        layout = mirrored(layout)
+    if not base.obstacles and not mirror:  # a tracking scenario as shipped: mirror it
+        layout = mirrored(layout)
+    return layout
+
+
 class LayoutPool(ScenarioSource):
     """``pool_size`` layouts per level; a fraction ``one_way_fraction`` of them drawn with
     paths that bend back on themselves (``generate_procedural(turns="one-way")``), a
     fraction ``tight_fraction`` passed through :func:`tighten` and a fraction
-    ``clear_fraction`` through :func:`clear`."""
+    ``clear_fraction`` through :func:`clear`. With ``paper_fraction`` > 0 that share of the
+    resets draws from a further pool of ``pool_size`` :func:`paper_like` layouts."""
 
     def __init__(self, levels: dict[str, float], pool_size: int, seed: int,
                  tight_fraction: float = 0.0, one_way_fraction: float = 0.0,
-                 clear_fraction: float = 0.0):
+                 clear_fraction: float = 0.0, paper_fraction: float = 0.0):
+        if not 0.0 <= paper_fraction < 1.0:
+            raise ValueError(f"paper_fraction must be in [0, 1), got {paper_fraction}")
         names = sorted(levels)
         weights = np.array([float(levels[k]) for k in names])
         if len(names) == 0 or (weights < 0).any() or weights.sum() <= 0:
@@ -112,8 +148,15 @@ class LayoutPool(ScenarioSource):
                     layout = clear(layout)
                 pool.append(layout)
             self.pools.append(pool)
+        self.paper_fraction = float(paper_fraction)
+        paper_rng = np.random.default_rng([seed, 8726])  # the level pools stay as they were
+        self.paper_pool = [paper_like(paper_rng) for _ in range(pool_size if paper_fraction
+                                                                 else 0)]
 
     def sample(self, rng: np.random.Generator) -> Scenario:
+        # no extra draw at 0: the reset streams of configurations without it unchanged
+        if self.paper_fraction > 0 and rng.uniform() < self.paper_fraction:
+            return self.paper_pool[int(rng.integers(len(self.paper_pool)))]
         level = rng.choice(len(self.pools), p=self.weights)
         pool = self.pools[level]
         return pool[int(rng.integers(len(pool)))]
