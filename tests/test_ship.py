@@ -28,7 +28,7 @@ def test_ship_copies_the_best_seed_with_a_card(two_seed_runs, tmp_path, monkeypa
     monkeypatch.setattr(policies.agents, "AGENTS_DIR", tmp_path / "agents")
     monkeypatch.setattr(ship, "AGENTS_DIR", tmp_path / "agents")
     monkeypatch.setattr(ship, "SELECTION", ["table3", "procedural-easy@3"])
-    monkeypatch.setattr(ship, "PAPER", ["table3"])
+    monkeypatch.setattr(ship, "paper_selection", lambda: ["case1_tracking"])
     monkeypatch.setattr(ship, "MULTI_SELECTION", ["multi_crossing"])
     monkeypatch.setattr(ship, "SHIPPED_MULTI_SCENARIOS", ["multi_crossing"])
     assert ship.main(["--algo", algo, "--runs", str(two_seed_runs), "--command", "CMD",
@@ -37,8 +37,13 @@ def test_ship_copies_the_best_seed_with_a_card(two_seed_runs, tmp_path, monkeypa
     folder = tmp_path / "agents" / shipped[algo]
     rows = json.loads((folder / "selection.json").read_text())
     assert [r["seed"] for r in rows] == [0, 1]
-    best = max(rows, key=lambda r: (r["selection"]["success_rate"],
-                                    -r["selection"]["collision_rate"]))
+    if algo == "ppo":  # the mean of the procedural and the paper-like success
+        best = max(rows, key=lambda r: (r["selection"]["success_rate"]
+                                        + r["paper"]["success_rate"],
+                                        -r["selection"]["collision_rate"]))
+    else:
+        best = max(rows, key=lambda r: (r["selection"]["success_rate"],
+                                        -r["selection"]["collision_rate"]))
     card = (folder / "card.md").read_text()
     assert f"shipped seed {best['seed']} (best of 2" in card
     assert "`CMD`" in card and "- a note" in card and f"| seed{best['seed']} (shipped) |" in card

@@ -169,6 +169,18 @@ def test_the_selection_set_shares_no_layout_and_no_seed_with_the_leaderboard(sui
                      for spec in suites[other].specs}
     for spec in [*ship.SELECTION, *ship.MULTI_SELECTION]:
         assert layout_hash(load_scenario(spec)) not in board_layouts, spec
+    # the paper-like selection layouts: no leaderboard, dev or held-out report layout
+    from eval.tune_baselines import dev_episodes, test_episodes
+
+    others = {geometry(load_scenario(s) if isinstance(s, str) else s)
+              for s, _, _ in [*dev_episodes(0, 200, 1, mirrored_variants=True),
+                              *test_episodes(1)]}
+    paper_like = ship.paper_selection()
+    assert len(paper_like) == 42
+    for scenario in paper_like:
+        assert layout_hash(scenario) not in board_layouts, scenario.name
+        if scenario.obstacles:  # the tracking ones' mirror image is a dev layout
+            assert geometry(scenario) not in others, scenario.name
     board = {s for p in PROTOCOLS.values() for e in {p.episodes, p.layout_episodes or 1}
              for g in episode_seeds(p.seed, e, p.seed_groups) for s in g}
     assert ship.SELECTION_SEED not in board and ship.SELECTION_SEED >= DEV_EPISODE_SEED

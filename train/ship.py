@@ -1,10 +1,17 @@
-"""Pick the best seed of a training sweep and ship it to ``agents/<algo>-v0/``.
+"""Pick the best seed of a training sweep and ship it to ``agents/<name>/``.
 
 ``python -m train.ship --algo ppo --runs runs`` evaluates every ``runs/<algo>/seed*/export``
-on a held-out selection set (procedural-medium layouts from seeds no training pool uses,
-and not the leaderboard's frozen suites), copies the best to ``agents/<algo>-v0/`` and
-writes its model card (``card.md``) with the command, hyperparameters, timesteps, wall
-time, seeds, commit and the evaluation results of every seed.
+on a held-out selection set, copies the best to ``agents/<name>/``
+(``policies.agents.SHIPPED``) and writes its model card (``card.md``) with the command,
+hyperparameters, timesteps, wall time, seeds, commit and the evaluation results of every
+seed. The selection set: 20 procedural-medium layouts from seeds no training pool uses,
+and 42 paper-like layouts (:func:`paper_selection`: perturbations and mirror images of
+the paper scenarios that are neither dev, held-out nor training variants), one episode
+each at a dev episode seed; none is a leaderboard layout or seed. The shipped seed has
+the best mean of the two success rates. (Until the ninth session it was
+procedural-medium alone, with the paper suite at the leaderboard's seed 0 as a column:
+it picked `ppo-v2`'s weakest seed on paper layouts, and the column showed a leaderboard
+seed to whoever shipped.)
 
 ``--algo ppo-multi`` does the same for the shared-parameter multi-robot runs
 (``runs/ppo_multi/seed*``, from ``sur-train --algo ppo --multi``): selection on 20
@@ -26,15 +33,41 @@ from eval import stats
 from eval.multi_rollout import evaluate_multi_episodes
 from eval.rollout import run_episodes
 from policies.agents import AGENTS_DIR, SHIPPED, SHIPPED_MULTI, load_agent_dir
-from sur_gym.scenarios import SHIPPED_MULTI_SCENARIOS, SHIPPED_SCENARIOS
+from sur_gym.scenarios import SHIPPED_MULTI_SCENARIOS, SHIPPED_SCENARIOS, Scenario, load_scenario
+from sur_gym.scenarios.variants import mirrored, perturbed
 
 SELECTION = [f"procedural-medium@{s}" for s in range(700_000, 700_020)]
-PAPER = SHIPPED_SCENARIOS
+#: the paper-like half of the selection: every paper scenario with obstacles perturbed
+#: with these seeds, each also mirrored, and the tracking scenarios mirrored. Apart from
+#: the dev set's perturbations (500000-500199), the held-out report's (100-109), the
+#: training pools' (10**7 and up) and every leaderboard layout (tests/test_suites.py)
+PAPER_SELECTION_SEEDS = range(700_000, 700_005)
 MULTI_SELECTION = [f"procedural-multi-medium@{s}" for s in range(800_000, 800_020)]
 #: the selection episodes' seed: from the dev range (>= 90000), none of the leaderboard's
 SELECTION_SEED = 90_000
 RUN_FOLDERS = {"ppo": "ppo", "sac": "sac", "ppo-multi": "ppo_multi", "ppo-residual": "ppo",
                "sac-residual": "sac"}
+
+
+def paper_selection() -> list[Scenario]:
+    """The paper-like selection layouts (:data:`PAPER_SELECTION_SEEDS`)."""
+    out: list[Scenario] = []
+    for name in SHIPPED_SCENARIOS:
+        base = load_scenario(name)
+        if not base.obstacles:
+            out.append(mirrored(base))
+            continue
+        for seed in PAPER_SELECTION_SEEDS:
+            variant = perturbed(base, seed)
+            out += [variant, mirrored(variant)]
+    return out
+
+
+def selection_score(row: dict) -> tuple[float, float]:
+    """What picks the shipped seed: the mean of the procedural-medium and the paper-like
+    selection success, then fewer procedural collisions."""
+    return (0.5 * (row["selection"]["success_rate"] + row["paper"]["success_rate"]),
+            -row["selection"]["collision_rate"])
 
 
 def evaluate(policy, scenarios, seeds=(0,)) -> dict:
@@ -86,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
             paper = evaluate_multi_set(policy, SHIPPED_MULTI_SCENARIOS, seeds=(0, 1, 2))
         else:
             sel = evaluate(policy, SELECTION, seeds=(SELECTION_SEED,))
-            paper = evaluate(policy, PAPER)
+            paper = evaluate(policy, paper_selection(), seeds=(SELECTION_SEED,))
         summary = json.loads((run / "run.json").read_text())
         rows.append({"run": str(run), "seed": summary["seed"], "selection": sel,
                      "paper": paper, "summary": summary})
@@ -94,8 +127,11 @@ def main(argv: list[str] | None = None) -> int:
               f"paper {paper['success_rate']:.2f}")
     if not rows:
         raise SystemExit(f"no exported runs under {args.runs / RUN_FOLDERS[args.algo]}")
-    best = max(rows, key=lambda r: (r["selection"]["success_rate"],
-                                    -r["selection"]["collision_rate"]))
+    if multi:
+        best = max(rows, key=lambda r: (r["selection"]["success_rate"],
+                                        -r["selection"]["collision_rate"]))
+    else:
+        best = max(rows, key=selection_score)
     target = AGENTS_DIR / shipped[args.algo]
     if target.exists():
         shutil.rmtree(target)
@@ -119,11 +155,14 @@ def main(argv: list[str] | None = None) -> int:
             f", correcting `{residual['base']}` (action = clip(base + {residual['scale']} x "
             "correction), train/residual.py)" if residual else "")
         envs = f"{s['n_envs']} envs"
-        protocol = ("Selection set: 20 `procedural-medium` layouts (seeds 700000-700019), "
-                    f"one episode each (episode seed {SELECTION_SEED}); paper suite: the six "
-                    "shipped scenarios, seed 0. The leaderboard has the full protocol with "
-                    "confidence intervals.")
-        second = "paper-suite success"
+        protocol = ("Selection set: 20 `procedural-medium` layouts (seeds 700000-700019) and "
+                    f"{len(paper_selection())} paper-like layouts (each paper scenario with "
+                    "obstacles perturbed with seeds 700000-700004, each also mirrored; the "
+                    "tracking scenarios mirrored), one episode each (episode seed "
+                    f"{SELECTION_SEED}); the shipped seed has the best mean of the two "
+                    "success rates. The leaderboard has the paper suite and the full "
+                    "protocol with confidence intervals.")
+        second = "paper-like selection success"
     lines = [
         f"# {args.algo.upper()} agent `{shipped[args.algo]}`", "",
         f"Stable-Baselines3 {what}, shipped seed {best['seed']} (best of {len(rows)} on the "
