@@ -329,15 +329,18 @@ def _md_table3(lb: Leaderboard) -> list[str]:
 
 
 SEED_HEADERS = ["agent", "runs", "shipped seed", "selection: shipped",
-                "selection: across seeds", "paper (seed 0): shipped",
-                "paper (seed 0): across seeds"]
+                "selection: across seeds", "second set", "second set: shipped",
+                "second set: across seeds"]
+#: the second set of a selection.json row written before ``paper_set`` was recorded
+OLD_SECOND_SET = "paper suite, seed 0"
 
 
 def training_seed_rows(lb: Leaderboard) -> list[list[str]]:
     """One row per agent of the leaderboard whose folder records its training seeds
     (``selection.json``, :func:`policies.agents.training_seeds`): the shipped seed's
-    success on the selection set and on the paper suite (one episode each, seed 0), and
-    the mean over seeds with its 95 % bootstrap interval over seeds. Read from the agent
+    success on the selection set and on its second set (``paper_set``: the paper-like
+    selection layouts; in records written before it, the paper suite at seed 0), and the
+    mean over seeds with its 95 % bootstrap interval over seeds. Read from the agent
     folders of this checkout when the report is rendered."""
     rows = []
     for name in lb.protocol.get("agents", []):
@@ -351,6 +354,7 @@ def training_seed_rows(lb: Leaderboard) -> list[list[str]]:
         rows.append([name, str(len(seeds)), str(shipped),
                      f"{mine['selection']['success_rate']:.2f}",
                      stats.across_seeds_text([r["selection"]["success_rate"] for r in seeds]),
+                     mine.get("paper_set", OLD_SECOND_SET),
                      f"{mine['paper']['success_rate']:.2f}",
                      stats.across_seeds_text([r["paper"]["success_rate"] for r in seeds])])
     return rows
@@ -358,9 +362,9 @@ def training_seed_rows(lb: Leaderboard) -> list[list[str]]:
 
 SEED_NOTE = ("Success of every training run of a shipped agent, as `python -m train.ship` "
              "measured it when choosing the shipped seed (20 `procedural-medium` selection "
-             "layouts, no leaderboard layout; the paper suite, one episode each at seed "
-             "0): the shipped seed beside the mean over seeds and its 95 % bootstrap "
-             "interval over seeds. The tables above evaluate the shipped seed only.")
+             "layouts, no leaderboard layout; the second set as named, one episode each): "
+             "the shipped seed beside the mean over seeds and its 95 % bootstrap interval "
+             "over seeds. The tables above evaluate the shipped seed only.")
 
 
 def _md_seeds(lb: Leaderboard) -> list[str]:

@@ -25,8 +25,9 @@ def test_rows_give_the_shipped_seed_beside_the_mean_over_seeds(tmp_path, monkeyp
     lb = SimpleNamespace(protocol={"agents": ["ppo", "sac"]})  # sac: no record here
     rows = report.training_seed_rows(lb)
     assert len(rows) == 1
-    name, n, shipped, sel, sel_all, paper, paper_all = rows[0]
+    name, n, shipped, sel, sel_all, second, paper, paper_all = rows[0]
     assert (name, n, shipped, sel, paper) == ("ppo", "3", "2", "0.90", "1.00")
+    assert second == report.OLD_SECOND_SET  # a record without "paper_set"
     mean, lo, hi = (float(x) for x in sel_all.replace("[", "").replace("]", "")
                     .replace(",", "").split())
     assert mean == pytest.approx(0.7) and 0.5 <= lo < mean < hi <= 0.9

@@ -42,6 +42,8 @@ SELECTION = [f"procedural-medium@{s}" for s in range(700_000, 700_020)]
 #: the dev set's perturbations (500000-500199), the held-out report's (100-109), the
 #: training pools' (10**7 and up) and every leaderboard layout (tests/test_suites.py)
 PAPER_SELECTION_SEEDS = range(700_000, 700_005)
+PAPER_SET = "paper-like selection (42 layouts, seed 90000)"
+MULTI_SET = "shipped multi-robot scenarios, seeds 0-2"
 MULTI_SELECTION = [f"procedural-multi-medium@{s}" for s in range(800_000, 800_020)]
 #: the selection episodes' seed: from the dev range (>= 90000), none of the leaderboard's
 SELECTION_SEED = 90_000
@@ -122,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
             paper = evaluate(policy, paper_selection(), seeds=(SELECTION_SEED,))
         summary = json.loads((run / "run.json").read_text())
         rows.append({"run": str(run), "seed": summary["seed"], "selection": sel,
-                     "paper": paper, "summary": summary})
+                     "paper": paper, "summary": summary,
+                     "paper_set": MULTI_SET if multi else PAPER_SET})
         print(f"{run}: selection success {sel['success_rate']:.2f}, "
               f"paper {paper['success_rate']:.2f}")
     if not rows:
