@@ -303,7 +303,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m eval.tune_baselines", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("command", choices=("tune", "dev", "test"))
-    ap.add_argument("--policy", default="smc-apf")
+    ap.add_argument("--policy", default="smc-apf",
+                    help="a baseline, or (dev and test only) any name sur-eval loads")
     ap.add_argument("--layouts", type=int, default=40, help="dev layouts per level")
     ap.add_argument("--perturbations", type=int, default=5)
     ap.add_argument("--episodes", type=int, default=3, help="episodes per variant")
@@ -314,13 +315,23 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="override a config field (dotted path, Python literal), dev/test")
     ap.add_argument("--out", help="write the result as JSON")
     args = ap.parse_args(argv)
-    config = default_config(args.policy)
-    for item in args.set:
-        path, _, value = item.partition("=")
-        config = replace_path(config, path, ast.literal_eval(value))
+    if args.policy not in baselines.known_policies():  # an agent: dev/test only, as shipped
+        from policies import load_policy
 
-    def make() -> Any:
-        return baselines.make_policy(args.policy, config=config)
+        if args.command == "tune" or args.set:
+            ap.error(f"'{args.policy}' is not a baseline: only dev and test, without --set")
+        load_policy(args.policy)  # an unknown name fails here, before any episode
+
+        def make() -> Any:
+            return load_policy(args.policy)
+    else:
+        config = default_config(args.policy)
+        for item in args.set:
+            path, _, value = item.partition("=")
+            config = replace_path(config, path, ast.literal_eval(value))
+
+        def make() -> Any:
+            return baselines.make_policy(args.policy, config=config)
 
     warnings.filterwarnings("ignore", module="sur_gym.ideal")  # layouts without a passage
     start = time.perf_counter()
