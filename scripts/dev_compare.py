@@ -5,7 +5,8 @@ Dev layouts: ``procedural-{medium,hard}@500000..`` (layout seeds 500000-500199, 
 range of docs/evaluation.md), one episode each with episode seed 90000. With ``--paper K``
 also the dev set's variants of the paper scenarios (``eval.tune_baselines``: the mirror
 image, the dev shifts and K dev perturbations, each with its mirror image), two episodes
-each (seeds 90000, 90001); their figure is the mean of the variants' success rates.
+each (seeds 90000, 90001); their figure is the mean of the variants' success rates, then
+the same over the mirror images and over the others (a side preference shows there).
 """
 
 from __future__ import annotations
@@ -47,7 +48,11 @@ def main() -> None:
             for r in rows:
                 by.setdefault(r["scenario"], []).append(bool(r["metrics"]["success"]))
             rates = [np.mean(v) for v in by.values()]
-            cells.append(f"paper variants {np.mean(rates):.2f} ({len(rates)} variants)")
+            mirror = [np.mean(v) for k, v in by.items() if "~mirror" in k]
+            plain = [np.mean(v) for k, v in by.items() if "~mirror" not in k]
+            cells.append(f"paper variants {np.mean(rates):.2f} ({len(rates)} variants; "
+                         f"mirror images {np.mean(mirror):.2f}, the others "
+                         f"{np.mean(plain):.2f})")
         print(f"{name}: " + ", ".join(cells) + f" [{time.perf_counter() - start:.0f} s]",
               flush=True)
 
