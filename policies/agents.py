@@ -63,7 +63,8 @@ class AgentLoadError(ValueError):
 
 # ----- the card --------------------------------------------------------------------------
 Sha256 = Annotated[str, StringConstraints(pattern=r"^[0-9a-f]{64}$")]
-_CARD_INPUTS = {"frame_stack": 1, "action_repeat": 1, "echo_memory": 0, "residual": None}
+_CARD_INPUTS = {"frame_stack": 1, "action_repeat": 1, "echo_memory": 0, "residual": None,
+                "mirror": False}
 
 
 class ResidualCard(BaseModel):
@@ -91,6 +92,8 @@ class AgentCard(BaseModel):
     action_repeat: Annotated[int, Strict(), Field(ge=1, le=20)] | None = None
     echo_memory: Annotated[int, Strict(), Field(ge=0, le=16)] | None = None
     residual: ResidualCard | None = None
+    # the network is mirror-equivariant (policies/mirror.py)
+    mirror: Annotated[bool, Strict()] | None = None
     hyperparams: dict[str, Any] | None = None
 
     @model_validator(mode="after")
@@ -339,6 +342,10 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
         cls = algorithm(card.algo).policy_class()
     except UnknownAlgorithm as err:
         raise AgentLoadError(f"{path / 'card.json'}: {err}") from None
+    if card.setting("mirror"):
+        from policies.mirror import mirror_policy_class
+
+        cls = mirror_policy_class()
     try:
         policy = cls(obs_space, act_space, lambda _: 0.0, **kwargs)
     except Exception as err:  # policy_kwargs the policy class does not take

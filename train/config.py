@@ -107,6 +107,8 @@ class TrainConfig(_Model):
     # the policy sees this many consecutive (normalised) observations, newest last
     # (SB3's VecFrameStack): a memory of the single range beam's recent readings
     frame_stack: int = Field(1, ge=1, le=64)
+    # a mirror-equivariant policy (policies/mirror.py; PPO, the plain observation only)
+    mirror: bool = False
     distribution: DistributionSpec = DistributionSpec()
     # stages of training distributions one after another by env step (train/curriculum.py),
     # instead of one distribution; [] : none
@@ -213,6 +215,11 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
     # frame_stack and action_repeat change what one policy step sees or spans; each works
     # alone, and echo_memory, pretrain and residual assume neither (one 0.1 s step, one
     # observation)
+    if cfg.mirror and (cfg.echo_memory or cfg.residual is not None or cfg.frame_stack > 1
+                       or cfg.policy != "MlpPolicy"
+                       or cfg.hyperparams.get("use_sde")):
+        raise ConfigError(f"{path} [{env_id}]: mirror needs the MlpPolicy on the plain "
+                          "observation: no echo_memory, residual, frame_stack or use_sde")
     plain = [name for name, used in (("echo_memory", cfg.echo_memory > 0),
                                      ("pretrain", cfg.pretrain is not None),
                                      ("residual", cfg.residual is not None)) if used]

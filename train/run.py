@@ -86,6 +86,10 @@ def wrap_vec_env(venv, cfg, stats_file: Path | None = None):
         normalized = VecNormalize.load(str(stats_file), venv)
     else:
         normalized = VecNormalize(venv, **cfg.normalize.model_dump())
+        if cfg.mirror:
+            from train.mirror import reflect_statistics
+
+            reflect_statistics(normalized)
     if cfg.frame_stack > 1:
         return VecFrameStack(normalized, cfg.frame_stack), normalized
     return normalized, normalized
@@ -131,7 +135,12 @@ def training_envs(cfg, n_envs: int, seed: int, env_id: str = ENV_ID, source=None
 def new_model(algo: str, cfg, env, seed: int, tensorboard_log: str | None = None):
     """A fresh model of ``algo`` (:data:`policies.algos.ALGOS`) with the config's policy
     and hyperparameters, on CPU."""
-    return algorithm(algo).model_class()(cfg.policy, env, seed=seed, verbose=0, device="cpu",
+    policy = cfg.policy
+    if cfg.mirror:
+        from policies.mirror import mirror_policy_class
+
+        policy = mirror_policy_class()
+    return algorithm(algo).model_class()(policy, env, seed=seed, verbose=0, device="cpu",
                                          tensorboard_log=tensorboard_log, **cfg.hyperparams)
 
 
@@ -172,6 +181,8 @@ def start_config(algo: str, hyperparams: str | None, env_id: str, init_from) -> 
     """The run's config, checked against the way it starts (``sur-train`` calls this
     before any run begins)."""
     cfg = load_config(algo, hyperparams, env_id=env_id)
+    if cfg.mirror and algo != "ppo":
+        raise ConfigError(f"{hyperparams or algo}: mirror is a PPO policy, not {algo}'s")
     if init_from is not None and cfg.pretrain is not None:
         raise ConfigError(f"--init-from and the pretrain block of {hyperparams or algo} both "
                           "set the starting weights: choose one")
@@ -246,7 +257,7 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
     residual = cfg.residual.model_dump() if cfg.residual is not None else None
     atomic_write(run_dir / "agent_io.json", json.dumps(
         {"algo": algo, "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
-         "echo_memory": cfg.echo_memory, "residual": residual}) + "\n")
+         "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror}) + "\n")
     entry = algorithm(algo)
     cls = entry.model_class()
     restored, done_steps = None, 0
@@ -334,7 +345,7 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
         "timesteps": int(model.num_timesteps),
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
         "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
-        "echo_memory": cfg.echo_memory, "residual": residual,
+        "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror,
         "hyperparams": cfg.model_dump(), "warm_start": warm,
         "pretrain": pretrained})
     env.close()

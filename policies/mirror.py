@@ -1,0 +1,117 @@
+"""A PPO policy that is mirror-equivariant by construction.
+
+Every plain PPO seed we trained prefers one side: it succeeds on a layout or on its
+mirror image, rarely on both (docs/training.md, Results, ninth session). The task itself
+is symmetric (:mod:`sur_gym.symmetry`). :class:`MirrorActorCriticPolicy` builds the
+symmetry into the network: with R the observation's reflection (sign flips) and S the
+action's, the Gaussian mean is ``(g(o) + S g(R o)) / 2`` and the value
+``(v(o) + v(R o)) / 2`` for any networks g and v, so the policy of a mirror image is the
+mirror image of the policy, exactly. The absolute heading (sin and cos of psi) is
+withheld from both networks: it is a world quantity whose reflection depends on the
+mirror plane, and the path and target are in the body frame anyway.
+
+The reflection acts on the normalised observation. It equals the reflection of the raw
+one when the normaliser's mean is zero in the entries that change sign: training keeps it
+so (:class:`ReflectedRunningMeanStd`, train/run.py), and the exported statistics carry
+it. A symmetric policy cannot break an exact tie (an obstacle dead ahead with everything
+else symmetric: it drives straight); its previous action, one of its inputs, is what lets
+it keep a side once it has turned.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sur_gym.symmetry import ACTION_REFLECTION_SIGNS, heading_entries, observation_reflection_signs
+from sur_gym.world import OBS_BASE_SIZE, observation_size
+
+
+def reflection_masks(obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """(keep, reflect): multipliers of an observation of size ``obs_dim`` for the direct
+    and the reflected pass (the heading entries 0 in both). Only the plain observation:
+    memory, residual or stacked inputs have no reflection defined here."""
+    n_beams = obs_dim - OBS_BASE_SIZE
+    if n_beams < 1 or observation_size(n_beams) != obs_dim:
+        raise ValueError(f"a mirror-equivariant policy takes the plain observation, got "
+                         f"{obs_dim} inputs")
+    keep = np.ones(obs_dim)
+    keep[heading_entries(n_beams)] = 0.0
+    return keep, observation_reflection_signs(n_beams) * keep
+
+
+def _policy_class():
+    import torch as th
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    class MirrorActorCriticPolicy(ActorCriticPolicy):
+        """SB3's ``ActorCriticPolicy`` (MlpPolicy) made mirror-equivariant (module
+        docstring). Gaussian actions only (no gSDE)."""
+
+        def __init__(self, observation_space, action_space, *args, **kwargs):
+            super().__init__(observation_space, action_space, *args, **kwargs)
+            if not isinstance(self.action_dist, DiagGaussianDistribution):
+                raise ValueError("MirrorActorCriticPolicy needs a Gaussian action "
+                                 "distribution (use_sde is not supported)")
+            keep, reflect = reflection_masks(int(np.prod(observation_space.shape)))
+            self.register_buffer("obs_keep", th.as_tensor(keep, dtype=th.float32))
+            self.register_buffer("obs_reflect", th.as_tensor(reflect, dtype=th.float32))
+            self.register_buffer("act_reflect",
+                                 th.as_tensor(ACTION_REFLECTION_SIGNS, dtype=th.float32))
+
+        def _mean_and_value(self, obs):
+            obs = obs.float()
+            n = obs.shape[0]
+            both = th.cat([obs * self.obs_keep, obs * self.obs_reflect], dim=0)
+            features = self.extract_features(both)
+            if self.share_features_extractor:
+                latent_pi, latent_vf = self.mlp_extractor(features)
+            else:
+                latent_pi = self.mlp_extractor.forward_actor(features[0])
+                latent_vf = self.mlp_extractor.forward_critic(features[1])
+            mean, value = self.action_net(latent_pi), self.value_net(latent_vf)
+            return (0.5 * (mean[:n] + mean[n:] * self.act_reflect),
+                    0.5 * (value[:n] + value[n:]))
+
+        def _distribution(self, mean):
+            return self.action_dist.proba_distribution(mean, self.log_std)
+
+        def forward(self, obs, deterministic: bool = False):
+            mean, values = self._mean_and_value(obs)
+            distribution = self._distribution(mean)
+            actions = distribution.get_actions(deterministic=deterministic)
+            log_prob = distribution.log_prob(actions)
+            return actions.reshape((-1, *self.action_space.shape)), values, log_prob
+
+        def evaluate_actions(self, obs, actions):
+            mean, values = self._mean_and_value(obs)
+            distribution = self._distribution(mean)
+            return values, distribution.log_prob(actions), distribution.entropy()
+
+        def get_distribution(self, obs):
+            return self._distribution(self._mean_and_value(obs)[0])
+
+        def predict_values(self, obs):
+            return self._mean_and_value(obs)[1]
+
+    return MirrorActorCriticPolicy
+
+
+_CLASS = None
+
+
+def mirror_policy_class():
+    """The class (built on first use, so that importing this module needs no torch)."""
+    global _CLASS
+    if _CLASS is None:
+        _CLASS = _policy_class()
+        _CLASS.__module__ = __name__
+        _CLASS.__qualname__ = "MirrorActorCriticPolicy"
+        globals()["MirrorActorCriticPolicy"] = _CLASS  # importable by name: pickles
+    return _CLASS
+
+
+def __getattr__(name: str):
+    if name == "MirrorActorCriticPolicy":
+        return mirror_policy_class()
+    raise AttributeError(name)

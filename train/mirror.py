@@ -1,0 +1,36 @@
+"""Training side of the mirror-equivariant policy (``mirror: true`` in the YAML;
+:mod:`policies.mirror`): the observation statistics keep a zero mean in the entries a
+reflection negates, so that negating them in normalised space is the reflection of the
+raw observation."""
+
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3.common.running_mean_std import RunningMeanStd
+
+from sur_gym.symmetry import observation_reflection_signs
+from sur_gym.world import OBS_BASE_SIZE
+
+
+class ReflectedRunningMeanStd(RunningMeanStd):
+    """``RunningMeanStd`` whose mean stays 0 in the ``odd`` entries. Under a training
+    distribution that holds every layout's mirror image as often as the layout, their
+    running mean tends to 0 anyway; this makes it exact at every step."""
+
+    def __init__(self, odd: np.ndarray, base: RunningMeanStd):
+        super().__init__(shape=base.mean.shape)
+        self.odd = np.asarray(odd, dtype=bool)
+        self.mean, self.var, self.count = base.mean.copy(), base.var.copy(), base.count
+        self.mean[self.odd] = 0.0
+
+    def update_from_moments(self, batch_mean, batch_var, batch_count) -> None:
+        super().update_from_moments(batch_mean, batch_var, batch_count)
+        self.mean[self.odd] = 0.0
+
+
+def reflect_statistics(normalized) -> None:
+    """Give a fresh ``VecNormalize`` statistics whose mean stays 0 where a reflection
+    negates the observation."""
+    obs_dim = int(normalized.obs_rms.mean.shape[0])
+    odd = observation_reflection_signs(obs_dim - OBS_BASE_SIZE) < 0
+    normalized.obs_rms = ReflectedRunningMeanStd(odd, normalized.obs_rms)
