@@ -271,8 +271,9 @@ def test_single_robot_init_from_starts_at_the_shipped_agent_and_resume_keeps_the
 
 
 def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():
-    """`sur-train --multi --init-from ppo` starts from the shipped agent: the new model must
-    act exactly as it does; a model with another network is a clear error."""
+    """`sur-train --multi --init-from ppo-v2` starts from that agent: the new model must
+    act exactly as it does; a model with another network is a clear error, and so is a
+    plain network started from the mirror-equivariant `ppo` (ppo-v3)."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -283,15 +284,17 @@ def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():
     cfg = load_config("ppo", env_id="SUR-Obstacles-v0")  # ppo-v0's own network
     env = VecNormalize(MultiSURVecEnv(1, "multi_crossing"), **cfg.normalize.model_dump())
     model = PPO(cfg.policy, env, seed=0, device="cpu", **cfg.hyperparams)
-    assert warm_start(model, env, "ppo")["name"] == "ppo"
-    shipped = load_agent("ppo")
+    with pytest.raises(AgentLoadError, match="network does not match"):
+        warm_start(model, env, "ppo")  # mirror-equivariant: other buffers, other forward
+    assert warm_start(model, env, "ppo-v2")["name"] == "ppo"
+    shipped = load_agent("ppo-v2")
     obs = np.random.default_rng(0).normal(size=(5, shipped.obs_dim))
     ours, _ = model.policy.predict(env.normalize_obs(obs).astype(np.float32), deterministic=True)
     np.testing.assert_allclose(np.clip(ours, -1, 1), shipped.act(obs), atol=1e-6)
     assert env.obs_rms.count >= 1e4  # the statistics are kept, not overwritten at once
     small = PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"net_arch": [8]})
     with pytest.raises(AgentLoadError, match="network does not match"):
-        warm_start(small, env, "ppo")
+        warm_start(small, env, "ppo-v2")
 
 
 def test_heading_shaping_charges_one_minus_cos_of_the_heading_error_per_second():
