@@ -58,24 +58,12 @@ def main() -> None:
 
 
 def _paper_variants(perturbations: int) -> list[tuple[object, int]]:
-    from eval.tune_baselines import (
-        DEV_EPISODE_SEED,
-        DEV_LAYOUT_SEEDS,
-        DEV_SHIFTS_M,
-        check_dev_episode,
-        paper_variants,
-    )
-    from sur_gym.scenarios import SHIPPED_SCENARIOS, load_scenario
+    """The wide dev set's paper variants (``eval.tune_baselines.dev_episodes`` with the
+    mirror images), two episodes each."""
+    from eval.tune_baselines import dev_episodes
 
-    out = []
-    for name in SHIPPED_SCENARIOS:
-        for variant in paper_variants(load_scenario(name), DEV_LAYOUT_SEEDS[:perturbations],
-                                      DEV_SHIFTS_M, mirror_shifts=True,
-                                      mirrored_perturbations=perturbations):
-            for k in range(2):
-                check_dev_episode(variant, DEV_EPISODE_SEED + k)
-                out.append((variant, DEV_EPISODE_SEED + k))
-    return out
+    return [(variant, seed) for variant, seed, _ in
+            dev_episodes(0, perturbations, 2, mirrored_variants=True)]
 
 
 if __name__ == "__main__":

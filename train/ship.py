@@ -32,9 +32,9 @@ import numpy as np
 from eval import stats
 from eval.multi_rollout import evaluate_multi_episodes
 from eval.rollout import run_episodes
+from eval.tune_baselines import paper_variants
 from policies.agents import AGENTS_DIR, SHIPPED, SHIPPED_MULTI, load_agent_dir
 from sur_gym.scenarios import SHIPPED_MULTI_SCENARIOS, SHIPPED_SCENARIOS, Scenario, load_scenario
-from sur_gym.scenarios.variants import mirrored, perturbed
 
 SELECTION = [f"procedural-medium@{s}" for s in range(700_000, 700_020)]
 #: the paper-like half of the selection: every paper scenario with obstacles perturbed
@@ -56,12 +56,8 @@ def paper_selection() -> list[Scenario]:
     out: list[Scenario] = []
     for name in SHIPPED_SCENARIOS:
         base = load_scenario(name)
-        if not base.obstacles:
-            out.append(mirrored(base))
-            continue
-        for seed in PAPER_SELECTION_SEEDS:
-            variant = perturbed(base, seed)
-            out += [variant, mirrored(variant)]
+        out += paper_variants(base, PAPER_SELECTION_SEEDS, (), mirror_plain=not base.obstacles,
+                              mirrored_perturbations=len(PAPER_SELECTION_SEEDS))
     return out
 
 
