@@ -64,7 +64,7 @@ class AgentLoadError(ValueError):
 # ----- the card --------------------------------------------------------------------------
 Sha256 = Annotated[str, StringConstraints(pattern=r"^[0-9a-f]{64}$")]
 _CARD_INPUTS = {"frame_stack": 1, "action_repeat": 1, "echo_memory": 0, "residual": None,
-                "mirror": False}
+                "mirror": False, "tie_break": False}
 
 
 class ResidualCard(BaseModel):
@@ -94,6 +94,8 @@ class AgentCard(BaseModel):
     residual: ResidualCard | None = None
     # the network is mirror-equivariant (policies/mirror.py)
     mirror: Annotated[bool, Strict()] | None = None
+    # ... and also sees a coin per episode (policies/mirror.py)
+    tie_break: Annotated[bool, Strict()] | None = None
     hyperparams: dict[str, Any] | None = None
 
     @model_validator(mode="after")
@@ -196,14 +198,19 @@ class SB3Policy(Policy):
     With ``residual`` (``{"base": name, "scale": s}``, :mod:`policies.residual`) the network
     also sees the base controller's action (after the memory features) and its output is a
     correction: the action is ``clip(base + s * clip(output, -1, 1), -1, 1)``. ``reset``
-    starts the controller afresh for the robots in its mask, and every ``act`` steps it."""
+    starts the controller afresh for the robots in its mask, and every ``act`` steps it.
+
+    With ``tie_break`` (a mirror-equivariant network, :mod:`policies.mirror`) the network
+    also sees a coin, +-1, for the robot's episode: :func:`policies.mirror.episode_coin`
+    of the first observation it acts on after ``reset``."""
 
     def __init__(self, sb3_policy, obs_mean: np.ndarray | None, obs_var: np.ndarray | None,
                  clip_obs: float = 10.0, epsilon: float = 1e-8, name: str = "agent",
                  version: str = "0", n_beams: int = 1, frame_stack: int = 1,
                  action_repeat: int = 1, echo_memory: int = 0,
-                 residual: dict | None = None):
+                 residual: dict | None = None, tie_break: bool = False):
         super().__init__(n_beams)
+        self.tie_break = bool(tie_break)
         self.memory = None
         if echo_memory:
             self.memory = EchoMemoryFeatures(int(echo_memory), n_beams)
@@ -219,6 +226,10 @@ class SB3Policy(Policy):
         if self.action_repeat < 1 or (self.action_repeat > 1 and int(frame_stack) > 1):
             raise AgentLoadError(f"{name}: action_repeat must be >= 1 and cannot be combined "
                                  f"with frame_stack, got {action_repeat} and {frame_stack}")
+        if self.tie_break and (self.memory is not None or self.residual is not None
+                               or int(frame_stack) > 1 or self.action_repeat > 1):
+            raise AgentLoadError(f"{name}: tie_break is the mirror policy's input alone: no "
+                                 "echo_memory, residual, frame_stack or action_repeat")
         if (self.memory is not None or self.residual is not None) and (
                 int(frame_stack) > 1 or self.action_repeat > 1):
             raise AgentLoadError(f"{name}: echo_memory and residual cannot be combined with "
@@ -235,15 +246,16 @@ class SB3Policy(Policy):
         if expected != (self.obs_dim + extra) * self.frame_stack:
             raise AgentLoadError(
                 f"{name}: the model expects observations of size {expected}, SUR-Obstacles-v0 "
-                f"with {n_beams} beam(s), {extra} memory or residual inputs and a stack of "
+                f"with {n_beams} beam(s), {extra} memory, residual or coin inputs and a stack of "
                 f"{self.frame_stack} frame(s) gives {(self.obs_dim + extra) * self.frame_stack}")
         self._batch = -1  # robots the per-robot memory is sized for
         self._fit_batch(0)
 
     def _extra_inputs(self) -> int:
-        """Inputs after the observation: memory features, then the base action."""
+        """Inputs after the observation: memory features, then the base action; or the
+        coin."""
         return ((self.memory.size if self.memory is not None else 0)
-                + (3 if self.residual is not None else 0))
+                + (3 if self.residual is not None else 0) + int(self.tie_break))
 
     def _fit_batch(self, n: int) -> None:
         """Per-robot memory for a batch of ``n`` robots; a new batch size starts every
@@ -258,6 +270,7 @@ class SB3Policy(Policy):
         self._fresh = np.zeros(n, dtype=bool)  # the reset observation is already stacked
         self._held = np.zeros((n, 3))  # action_repeat: the held actions ...
         self._age = np.zeros(n, dtype=np.int64)  # ... and steps since each was chosen
+        self._coin = np.zeros(n)  # tie_break: each robot's coin, 0 until its first act
 
     def reset(self, obs, infos=None, scenarios=None, mask=None) -> None:
         obs = self.check_obs(obs)
@@ -265,6 +278,7 @@ class SB3Policy(Policy):
         self._fit_batch(n)
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         self._age[mask] = 0  # choose a new action on the next step
+        self._coin[mask] = 0.0  # drawn from the first observation act() sees
         if self.memory is not None:  # act() folds the first observation in
             self.memory.reset(mask)
         if self.residual is not None:
@@ -297,6 +311,13 @@ class SB3Policy(Policy):
         if self.residual is not None:
             base_action = self.residual.act(obs)
             inputs.append(base_action)
+        if self.tie_break:
+            new = self._coin == 0.0
+            if new.any():
+                from policies.mirror import episode_coin
+
+                self._coin[new] = episode_coin(obs[new])
+            inputs.append(self._coin[:, None])
         net_input = self.normalise(np.concatenate(inputs, axis=1))
         if self.frame_stack > 1:
             net_input = self._stacked(net_input)
@@ -366,7 +387,8 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
                      frame_stack=card.setting("frame_stack"),
                      action_repeat=card.setting("action_repeat"),
                      echo_memory=card.setting("echo_memory"),
-                     residual=residual.model_dump() if residual is not None else None)
+                     residual=residual.model_dump() if residual is not None else None,
+                     tie_break=card.setting("tie_break"))
 
 
 _ZOO_RUN = re.compile(r"^(?P<env_id>.+)_(?P<exp_id>\d+)$")
@@ -468,11 +490,11 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
     residual = io.get("residual")
     # a stacked model's input is a whole number of single observations
     single = (observation_layout(1)["sensor_range"].stop + memory * FEATURES_PER_POINT
-              + (3 if residual else 0))
+              + (3 if residual else 0) + int(bool(io.get("tie_break", False))))
     frames = max(1, int(np.prod(model.observation_space.shape)) // single)
     return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames,
                      action_repeat=int(io.get("action_repeat", 1)), echo_memory=memory,
-                     residual=residual)
+                     residual=residual, tie_break=bool(io.get("tie_break", False)))
 
 
 def shipped_agents() -> list[str]:

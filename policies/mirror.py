@@ -14,8 +14,11 @@ The reflection acts on the normalised observation. It equals the reflection of t
 one when the normaliser's mean is zero in the entries that change sign: training keeps it
 so (:class:`ReflectedRunningMeanStd`, train/run.py), and the exported statistics carry
 it. A symmetric policy cannot break an exact tie (an obstacle dead ahead with everything
-else symmetric: it drives straight); its previous action, one of its inputs, is what lets
-it keep a side once it has turned.
+else symmetric: it drives straight, or stops); its previous action, one of its inputs, is
+what lets it keep a side once it has turned. With ``tie_break`` the network also sees a
+coin, +-1 per episode, as one more input after the observation, which the reflection
+negates: the policy stays equivariant in (observation, coin), and in an exact tie the
+coin says which side; :func:`episode_coin` is the exported agent's.
 """
 
 from __future__ import annotations
@@ -26,17 +29,31 @@ from sur_gym.symmetry import ACTION_REFLECTION_SIGNS, heading_entries, observati
 from sur_gym.world import OBS_BASE_SIZE, observation_size
 
 
-def reflection_masks(obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
-    """(keep, reflect): multipliers of an observation of size ``obs_dim`` for the direct
-    and the reflected pass (the heading entries 0 in both). Only the plain observation:
-    memory, residual or stacked inputs have no reflection defined here."""
-    n_beams = obs_dim - OBS_BASE_SIZE
-    if n_beams < 1 or observation_size(n_beams) != obs_dim:
-        raise ValueError(f"a mirror-equivariant policy takes the plain observation, got "
-                         f"{obs_dim} inputs")
+def reflection_masks(obs_dim: int, tie_break: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(keep, reflect): multipliers of an input of size ``obs_dim`` for the direct and
+    the reflected pass (the heading entries 0 in both). Only the plain observation, with
+    ``tie_break`` followed by the coin (negated by the reflection): memory, residual or
+    stacked inputs have no reflection defined here."""
+    coins = int(tie_break)
+    n_beams = obs_dim - coins - OBS_BASE_SIZE
+    if n_beams < 1 or observation_size(n_beams) + coins != obs_dim:
+        raise ValueError(f"a mirror-equivariant policy takes the plain observation"
+                         f"{' and a coin' if coins else ''}, got {obs_dim} inputs")
     keep = np.ones(obs_dim)
     keep[heading_entries(n_beams)] = 0.0
-    return keep, observation_reflection_signs(n_beams) * keep
+    signs = np.concatenate([observation_reflection_signs(n_beams), -np.ones(coins)])
+    return keep, signs * keep
+
+
+def episode_coin(obs: np.ndarray) -> np.ndarray:
+    """The exported agent's coin [n] (+-1) for robots starting an episode with
+    observations ``obs`` [n, d]: the parity of a CRC-32 of each observation's bytes. It is
+    reproducible (the same episode, the same coin) and fair over episodes, and no layout
+    can lean on it: a mirror image, a shifted obstacle, another seed give another coin."""
+    import zlib
+
+    rows = np.ascontiguousarray(obs, dtype=np.float64)
+    return np.array([1.0 if zlib.crc32(row.tobytes()) & 1 else -1.0 for row in rows])
 
 
 def _policy_class():
@@ -48,16 +65,22 @@ def _policy_class():
         """SB3's ``ActorCriticPolicy`` (MlpPolicy) made mirror-equivariant (module
         docstring). Gaussian actions only (no gSDE)."""
 
-        def __init__(self, observation_space, action_space, *args, **kwargs):
+        def __init__(self, observation_space, action_space, *args, tie_break: bool = False,
+                     **kwargs):
             super().__init__(observation_space, action_space, *args, **kwargs)
             if not isinstance(self.action_dist, DiagGaussianDistribution):
                 raise ValueError("MirrorActorCriticPolicy needs a Gaussian action "
                                  "distribution (use_sde is not supported)")
-            keep, reflect = reflection_masks(int(np.prod(observation_space.shape)))
+            self.tie_break = bool(tie_break)
+            keep, reflect = reflection_masks(int(np.prod(observation_space.shape)),
+                                             self.tie_break)
             self.register_buffer("obs_keep", th.as_tensor(keep, dtype=th.float32))
             self.register_buffer("obs_reflect", th.as_tensor(reflect, dtype=th.float32))
             self.register_buffer("act_reflect",
                                  th.as_tensor(ACTION_REFLECTION_SIGNS, dtype=th.float32))
+
+        def _get_constructor_parameters(self):
+            return {**super()._get_constructor_parameters(), "tie_break": self.tie_break}
 
         def _mean_and_value(self, obs):
             obs = obs.float()

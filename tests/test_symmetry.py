@@ -90,3 +90,76 @@ def test_a_mirror_agent_acts_as_the_mirror_image_of_itself(tmp_path):
             load_config("ppo", str(bad), env_id="SUR-Obstacles-v1")
     with pytest.raises(ConfigError, match="mirror is a PPO policy"):
         start_config("sac", str(path), "SUR-Obstacles-v1", None)
+
+
+def test_the_coin_breaks_a_tie_and_the_policy_stays_mirror_equivariant(tmp_path):
+    """tie_break: the network sees a per-episode coin after the observation. Trained (a
+    tiny run) and exported, its action on the reflected observation with the other coin is
+    the reflected action, exactly; on an exactly symmetric observation the two coins give
+    mirror-image actions that differ (the tie is broken); the agent's coin is the same for
+    the same first observation and takes both values."""
+    from policies.mirror import episode_coin
+
+    path = tmp_path / "ppo.yml"
+    path.write_text(SMALL.replace("HYPER", PPO_HYPER).replace(
+        "  n_envs: 4", "  mirror: true\n  tie_break: true\n  n_envs: 4"))
+    assert train_main(["--algo", "ppo", "--hyperparams", str(path), "--out",
+                       str(tmp_path / "runs"), "--timesteps", "256", "--no-progress"]) == 0
+    agent = load_agent_dir(tmp_path / "runs" / "ppo" / "seed0" / "export")
+    assert agent.tie_break and agent.obs_mean.shape == (agent.obs_dim + 1,)
+    signs = observation_reflection_signs(1)
+    assert agent.obs_mean[-1] == 0.0 and np.all(agent.obs_mean[:-1][signs < 0] == 0.0)
+
+    def mean_action(obs, coin):
+        agent.reset(obs)
+        agent._coin[:] = coin  # the coin episode_coin would draw, chosen here
+        return agent.act(obs)
+
+    rng = np.random.default_rng(5)
+    obs = rng.normal(size=(64, agent.obs_dim)) * agent.obs_std[:-1] + agent.obs_mean[:-1]
+    for coin in (1.0, -1.0):
+        np.testing.assert_allclose(mean_action(obs * signs, -coin),
+                                   mean_action(obs, coin) * ACTION_REFLECTION_SIGNS, atol=1e-6)
+    symmetric = obs.copy()
+    symmetric[:, signs < 0] = 0.0
+    port, starboard = mean_action(symmetric, 1.0), mean_action(symmetric, -1.0)
+    np.testing.assert_allclose(starboard, port * ACTION_REFLECTION_SIGNS, atol=1e-6)
+    lateral = ACTION_REFLECTION_SIGNS < 0
+    assert np.abs(port[:, lateral]).max() > 1e-4  # with a coin, a symmetric state turns
+    # the exported agent's own coin: reproducible, and both sides occur
+    coins = episode_coin(obs)
+    assert set(coins) == {-1.0, 1.0} and np.array_equal(coins, episode_coin(obs.copy()))
+    agent.reset(obs)
+    agent.act(obs)
+    np.testing.assert_array_equal(agent._coin, coins)
+    bad = tmp_path / "bad.yml"
+    bad.write_text(path.read_text().replace("  mirror: true\n", ""))
+    with pytest.raises(ConfigError, match="tie_break .* needs mirror"):
+        load_config("ppo", str(bad), env_id="SUR-Obstacles-v1")
+
+
+def test_the_training_coin_is_kept_through_an_episode_and_drawn_anew_at_its_end():
+    """train.mirror.coin_wrapper: each robot's coin is constant within an episode, the
+    terminal observation carries the ended episode's coin, and over many episodes both
+    values occur about equally."""
+    from sur_gym.sb3 import SURVecEnv
+    from train.mirror import coin_wrapper
+
+    data = load_scenario("table3").to_dict()
+    data["time_limit_s"] = 0.5  # five steps
+    venv = coin_wrapper(SURVecEnv(8, scenario=Scenario.model_validate(data)), seed=0)
+    obs = venv.reset()
+    coins, ends, drawn = obs[:, -1].copy(), 0, list(obs[:, -1])
+    for _ in range(40):
+        venv.step_async(np.zeros((8, 3), dtype=np.float32))
+        obs, _, dones, infos = venv.step_wait()
+        for i in range(8):
+            if dones[i]:
+                assert infos[i]["terminal_observation"][-1] == coins[i]
+                ends += 1
+                drawn.append(obs[i, -1])
+            else:
+                assert obs[i, -1] == coins[i]
+        coins = obs[:, -1].copy()
+    assert ends >= 48 and set(np.unique(drawn)) == {-1.0, 1.0}
+    assert abs(np.mean(drawn)) < 0.35

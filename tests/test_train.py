@@ -688,3 +688,17 @@ def test_a_squashed_gsde_ppo_exports_and_acts_as_sb3_predicts(tmp_path):
     ours = agent.act(obs)
     np.testing.assert_allclose(ours, expected, atol=1e-6)
     assert np.all(np.abs(ours) < 1.0) and np.all(ours > 0.99)  # tanh(3 + ...), not a clip
+
+
+def test_the_training_benchmark_times_the_shipped_ppo_configuration():
+    """sur-bench --train's ``ppo`` row is the configuration the shipped ``ppo`` agent was
+    trained with (its card's hyperparameters), not another file's."""
+    from policies.agents import AGENTS_DIR, SHIPPED
+    from train.bench import TRAIN_ROWS
+
+    algo, env_id, path = TRAIN_ROWS["ppo"]
+    card = json.loads((AGENTS_DIR / SHIPPED["ppo"] / "card.json").read_text())
+    assert card["env_id"] == env_id
+    assert load_config(algo, path, env_id=env_id).model_dump() == card["hyperparams"]
+    plain = load_config(*TRAIN_ROWS["ppo-plain"][::2], env_id=TRAIN_ROWS["ppo-plain"][1])
+    assert not plain.mirror and plain.hyperparams == card["hyperparams"]["hyperparams"]

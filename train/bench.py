@@ -8,11 +8,14 @@ SB3 trains, updates included: the model is built exactly as ``sur-train`` builds
 then timed from one rollout start to the first rollout start at least ``seconds`` later,
 so every timed step carries its share of the gradient updates. The rows:
 
-- ``ppo``: the shipped PPO configuration (``train/hyperparams/ppo.yml``, the
-  ``SUR-Obstacles-v1`` block);
+- ``ppo``: the configuration of the shipped PPO agent (``ppo-v3``:
+  ``train/hyperparams/ppo-mirror.yml``, the ``SUR-Obstacles-v1`` block; a test checks it
+  against the agent's card), a mirror-equivariant network, two passes per forward;
+- ``ppo-plain``: the same batches with a plain network (``train/hyperparams/ppo.yml``,
+  ``SUR-Obstacles-v1``; ``ppo-v1``'s configuration);
 - ``ppo-16env``: the earlier v0 configuration (16 envs, n_steps 256, batch 512, 10 epochs:
-  the ``SUR-Obstacles-v0`` block of the same file);
-- ``sac``: the shipped SAC configuration (``train/hyperparams/sac.yml``, ``SUR-Obstacles-v1``).
+  the ``SUR-Obstacles-v0`` block of ``ppo.yml``);
+- ``sac``: the SAC configuration for v1 (``train/hyperparams/sac.yml``, ``SUR-Obstacles-v1``).
 
 This module sits on the top floor because it needs the training configurations; the rest
 of the benchmark lives in :mod:`eval.bench`.
@@ -21,16 +24,19 @@ of the benchmark lives in :mod:`eval.bench`.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 from typing import Any
 
 from eval import bench as env_bench
 from policies.algos import algorithm
-from train.config import load_config
+from train.config import HYPERPARAMS_DIR, load_config
 from train.run import configure_threads, new_model, training_envs, wrap_vec_env
 
-#: name -> (algorithm, env id block of its shipped hyperparameter file)
-TRAIN_ROWS = {"ppo": ("ppo", "SUR-Obstacles-v1"), "ppo-16env": ("ppo", "SUR-Obstacles-v0"),
-              "sac": ("sac", "SUR-Obstacles-v1")}
+#: name -> (algorithm, env id block, hyperparameter file)
+TRAIN_ROWS = {"ppo": ("ppo", "SUR-Obstacles-v1", HYPERPARAMS_DIR / "ppo-mirror.yml"),
+              "ppo-plain": ("ppo", "SUR-Obstacles-v1", HYPERPARAMS_DIR / "ppo.yml"),
+              "ppo-16env": ("ppo", "SUR-Obstacles-v0", HYPERPARAMS_DIR / "ppo.yml"),
+              "sac": ("sac", "SUR-Obstacles-v1", HYPERPARAMS_DIR / "sac.yml")}
 #: layouts per level in the benchmark's pool (training uses the config's; generating them
 #: is set-up, not throughput)
 BENCH_POOL_SIZE = 20
@@ -65,7 +71,7 @@ def _timing_callback(warmup_rollouts: int, learning_starts: int, seconds: float)
 
 
 def train_rate(algo: str, env_id: str, seconds: float, seed: int = 0,
-               hyperparams: str | None = None) -> float:
+               hyperparams: str | Path | None = None) -> float:
     """Env steps per second while ``algo`` trains on the ``env_id`` block of its
     configuration (see the module docstring)."""
     cfg = load_config(algo, hyperparams, env_id=env_id)
@@ -83,9 +89,10 @@ def train_rate(algo: str, env_id: str, seconds: float, seed: int = 0,
     return (s1 - s0) / (t1 - t0)
 
 
-def measure_training(seconds: float, rows: dict[str, tuple[str, str]] = TRAIN_ROWS
+def measure_training(seconds: float, rows: dict[str, tuple[str, str, Any]] = TRAIN_ROWS
                      ) -> dict[str, float]:
-    return {name: train_rate(algo, env_id, seconds) for name, (algo, env_id) in rows.items()}
+    return {name: train_rate(algo, env_id, seconds, hyperparams=path)
+            for name, (algo, env_id, path) in rows.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -109,6 +116,8 @@ def main(argv: list[str] | None = None) -> int:
         if vector:
             result["train_ratios"] = {
                 "ppo / ppo-16env": result["train_steps_per_s"]["ppo"]
+                / result["train_steps_per_s"]["ppo-16env"],
+                "ppo-plain / ppo-16env": result["train_steps_per_s"]["ppo-plain"]
                 / result["train_steps_per_s"]["ppo-16env"],
                 "ppo / SUR vector x1024": result["train_steps_per_s"]["ppo"] / vector}
     env_bench.print_result(result, args)

@@ -109,6 +109,10 @@ class TrainConfig(_Model):
     frame_stack: int = Field(1, ge=1, le=64)
     # a mirror-equivariant policy (policies/mirror.py; PPO, the plain observation only)
     mirror: bool = False
+    # with mirror: the policy also sees a coin (+-1) drawn at each episode start, which the
+    # reflection negates, so that an exactly symmetric state has a side to take
+    # (train/mirror.py); the exported agent draws its own
+    tie_break: bool = False
     distribution: DistributionSpec = DistributionSpec()
     # stages of training distributions one after another by env step (train/curriculum.py),
     # instead of one distribution; [] : none
@@ -220,6 +224,9 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
                        or cfg.hyperparams.get("use_sde")):
         raise ConfigError(f"{path} [{env_id}]: mirror needs the MlpPolicy on the plain "
                           "observation: no echo_memory, residual, frame_stack or use_sde")
+    if cfg.tie_break and not cfg.mirror:
+        raise ConfigError(f"{path} [{env_id}]: tie_break is an input of the mirror-equivariant "
+                          "policy: it needs mirror: true")
     plain = [name for name, used in (("echo_memory", cfg.echo_memory > 0),
                                      ("pretrain", cfg.pretrain is not None),
                                      ("residual", cfg.residual is not None)) if used]

@@ -1,7 +1,8 @@
 """Training side of the mirror-equivariant policy (``mirror: true`` in the YAML;
 :mod:`policies.mirror`): the observation statistics keep a zero mean in the entries a
 reflection negates, so that negating them in normalised space is the reflection of the
-raw observation."""
+raw observation; with ``tie_break: true`` every robot also sees a coin for its episode
+(:func:`coin_wrapper`)."""
 
 from __future__ import annotations
 
@@ -28,9 +29,25 @@ class ReflectedRunningMeanStd(RunningMeanStd):
         self.mean[self.odd] = 0.0
 
 
-def reflect_statistics(normalized) -> None:
+def reflect_statistics(normalized, tie_break: bool = False) -> None:
     """Give a fresh ``VecNormalize`` statistics whose mean stays 0 where a reflection
-    negates the observation."""
-    obs_dim = int(normalized.obs_rms.mean.shape[0])
+    negates the input (with ``tie_break`` the coin after the observation too)."""
+    obs_dim = int(normalized.obs_rms.mean.shape[0]) - int(tie_break)
     odd = observation_reflection_signs(obs_dim - OBS_BASE_SIZE) < 0
+    odd = np.concatenate([odd, np.ones(int(tie_break), dtype=bool)])
     normalized.obs_rms = ReflectedRunningMeanStd(odd, normalized.obs_rms)
+
+
+def coin_wrapper(venv, seed: int):
+    """``venv`` with one more input per robot: a fair coin (+-1) drawn when its episode
+    starts and kept to the end (:class:`train.vec_env.AppendedInputsWrapper`; the
+    terminal observation carries the ended episode's coin)."""
+    from train.vec_env import AppendedInputsWrapper
+
+    rng = np.random.default_rng([int(seed), 0x7C01])
+    coins = np.zeros((venv.num_envs, 1))
+
+    def restart(obs, mask):
+        coins[mask, 0] = rng.choice([-1.0, 1.0], size=int(np.count_nonzero(mask)))
+
+    return AppendedInputsWrapper(venv, 1, restart, lambda obs: coins.copy(), bound=1.0)

@@ -89,15 +89,20 @@ def wrap_vec_env(venv, cfg, stats_file: Path | None = None):
         if cfg.mirror:
             from train.mirror import reflect_statistics
 
-            reflect_statistics(normalized)
+            reflect_statistics(normalized, cfg.tie_break)
     if cfg.frame_stack > 1:
         return VecFrameStack(normalized, cfg.frame_stack), normalized
     return normalized, normalized
 
 
-def _with_inputs(venv, cfg):
-    """The obstacle memory (train/memory.py), then the base controller (train/residual.py):
-    the order of the extra inputs in :class:`policies.agents.SB3Policy`."""
+def _with_inputs(venv, cfg, seed: int):
+    """The obstacle memory (train/memory.py), then the base controller (train/residual.py),
+    or the mirror policy's coin (train/mirror.py): the order of the extra inputs in
+    :class:`policies.agents.SB3Policy`."""
+    if cfg.tie_break:
+        from train.mirror import coin_wrapper
+
+        venv = coin_wrapper(venv, seed)
     if cfg.echo_memory > 0:
         venv = EchoMemoryWrapper(venv, cfg.echo_memory)
     if cfg.residual is not None:
@@ -125,23 +130,27 @@ def training_envs(cfg, n_envs: int, seed: int, env_id: str = ENV_ID, source=None
     control = control_kwargs(cfg)  # the policy's control period (action_repeat)
     step_s = control.get("dt_s", cfg.env_kwargs.get("dt_s", BASE_DT_S))
     env = _shaped(VecMonitor(_with_inputs(SURVecEnv(
-        n_envs, scenario=source, env_id=env_id, **cfg.env_kwargs, **control), cfg)), cfg,
+        n_envs, scenario=source, env_id=env_id, **cfg.env_kwargs, **control), cfg, seed)), cfg,
         step_s)
     eval_env = _shaped(VecMonitor(_with_inputs(SURVecEnv(
-        EVAL_EPISODES, scenario=EVAL_SCENARIO, env_id=env_id, **control), cfg)), cfg, step_s)
+        EVAL_EPISODES, scenario=EVAL_SCENARIO, env_id=env_id, **control), cfg, seed + 1)), cfg,
+        step_s)
     return env, eval_env
 
 
 def new_model(algo: str, cfg, env, seed: int, tensorboard_log: str | None = None):
     """A fresh model of ``algo`` (:data:`policies.algos.ALGOS`) with the config's policy
     and hyperparameters, on CPU."""
-    policy = cfg.policy
+    policy, hyperparams = cfg.policy, dict(cfg.hyperparams)
     if cfg.mirror:
         from policies.mirror import mirror_policy_class
 
         policy = mirror_policy_class()
+    if cfg.tie_break:
+        hyperparams["policy_kwargs"] = {**hyperparams.get("policy_kwargs", {}),
+                                        "tie_break": True}
     return algorithm(algo).model_class()(policy, env, seed=seed, verbose=0, device="cpu",
-                                         tensorboard_log=tensorboard_log, **cfg.hyperparams)
+                                         tensorboard_log=tensorboard_log, **hyperparams)
 
 
 class RunFolderError(ConfigError):
@@ -257,7 +266,8 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
     residual = cfg.residual.model_dump() if cfg.residual is not None else None
     atomic_write(run_dir / "agent_io.json", json.dumps(
         {"algo": algo, "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
-         "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror}) + "\n")
+         "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror,
+         "tie_break": cfg.tie_break}) + "\n")
     entry = algorithm(algo)
     cls = entry.model_class()
     restored, done_steps = None, 0
@@ -346,7 +356,7 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
         "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
         "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror,
-        "hyperparams": cfg.model_dump(), "warm_start": warm,
+        "tie_break": cfg.tie_break, "hyperparams": cfg.model_dump(), "warm_start": warm,
         "pretrain": pretrained})
     env.close()
     eval_env.close()
