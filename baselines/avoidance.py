@@ -310,6 +310,11 @@ class EncounterConfig:
     lane_pass_m: float = 1.2
     level_look: bool = True  # hold the depth while looking (else keep the path's climb)
     hurry_s: float = 15.0
+    # ... and meanwhile not slow down for an obstacle point at least this far past that
+    # point along the route: it stands beyond the lane, and lingering in the lane while
+    # turning round it is what the shuttle's return punishes; a point nearer the place
+    # is the thing let pass (a static obstacle misread as moving; 0: always slow down)
+    lane_depth_m: float = 0.0
 
 
 class Encounter:
@@ -363,6 +368,14 @@ class Encounter:
         for arr in (self.t_mode, self.t_yield, self.sums, self.no_echo, self.since, self.rate):
             arr[mask] = 0.0
         self.r_last[mask] = np.inf
+
+    def past_lane(self, points_w: np.ndarray, direction: np.ndarray) -> np.ndarray:
+        """[n] bool: robots crossing the lane of a mover just let pass (``hurry``) whose
+        point ``points_w`` [n, 3] lies ``lane_depth_m`` or more past the place where the
+        mover was seen, along ``direction`` [n, 3]."""
+        depth = self.cfg.lane_depth_m
+        along = np.einsum("ni,ni->n", points_w - self.anchor, direction)
+        return self.hurry & (depth > 0) & (along >= depth)
 
     def residual_rate(self) -> np.ndarray:
         """Least-squares slope (m/s) of the residual over the look window."""

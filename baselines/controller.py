@@ -293,7 +293,10 @@ class GuidedController(Policy):
         no encounter), ``deflection`` (signed turn to clear every safety circle, rad),
         ``rel``/``valid`` (the memory relative to the robot), ``d_left``/``d_right``,
         ``nearest_idx``/``nearest_m`` (the nearest point within the vertical band),
-        ``mode`` (the encounter mode), and ``creep``/``creep_speed``/``watch_dir``: robots
+        ``mode`` (the encounter mode), ``slow_down`` (robots whose speed the avoidance
+        lowers: a side is latched, unless the nearest point stands beyond the lane of a
+        mover the robot is crossing, :meth:`Encounter.past_lane`), and
+        ``creep``/``creep_speed``/``watch_dir``: robots
         that hold a heading (looking at a new echo, letting a mover pass, looking round
         before choosing a side, probing upwards) and the speed and direction they hold."""
         av = self.avoidance
@@ -339,8 +342,12 @@ class GuidedController(Policy):
         deflection = np.where(holding | (mode == CLEAR), 0.0,
                               np.where(side > 0, d_left, np.where(side < 0, -d_right, 0.0)))
         creep = holding | (mode == CLEAR)
+        nearest_rel = rel[np.arange(dec.n), nearest_idx] if rel.shape[1] \
+            else np.zeros((dec.n, 3))
+        slow_down = (side != 0) & ~self.encounter.past_lane(dec.pos + nearest_rel, direction)
         return {"course": course, "side": side, "deflection": deflection, "rel": rel,
                 "valid": valid, "d_left": d_left, "d_right": d_right, "mode": mode,
+                "slow_down": slow_down,
                 "nearest_idx": nearest_idx, "nearest_m": nearest_m, "creep": creep,
                 "creep_speed": np.where(scanning, 0.0, self.creep_speed(dec, mode)),
                 "watch_dir": np.where(creep[:, None], watch_dir, direction)}

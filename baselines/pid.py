@@ -125,7 +125,7 @@ class PIDPolicy(GuidedController):
         av = self.avoidance
         speed = np.full(dec.n, cfg.cruise_speed_mps)
         near = np.clip((self._nearest(block) - av.r_a_m) / (av.r_s_m - av.r_a_m), 0.0, 1.0)
-        speed *= np.where(block["side"] != 0, 0.5 + 0.5 * near, 1.0)
+        speed *= np.where(block["slow_down"], 0.5 + 0.5 * near, 1.0)
         speed *= np.clip(np.cos(e_psi), 0.3, 1.0)
         speed = np.where(block["creep"], block["creep_speed"],
                          np.maximum(speed, cfg.min_speed_mps))

@@ -39,7 +39,7 @@ import dataclasses
 
 import numpy as np
 
-from baselines.avoidance import SideConfig, apf_repulsion
+from baselines.avoidance import EncounterConfig, SideConfig, apf_repulsion
 from baselines.base import register_policy
 from baselines.common import Decoded, unit, wrap
 from baselines.controller import AvoidanceConfig, GuidanceConfig, GuidedController
@@ -124,7 +124,9 @@ class SMCAPFConfig:
     hold_depth_speed_mps: float = 0.04  # ... creeping at least this fast
     surface_climb_gain: float = 5.0  # 1/m: climb share allowed per m of depth margin
     guidance: GuidanceConfig = GuidanceConfig()
-    avoidance: AvoidanceConfig = AvoidanceConfig(side=SIDES, vertical=VerticalConfig())
+    # lane_depth_m 0.5: chosen on the dev set (docs/baselines.md, tenth session)
+    avoidance: AvoidanceConfig = AvoidanceConfig(
+        side=SIDES, encounter=EncounterConfig(lane_depth_m=0.5), vertical=VerticalConfig())
 
 
 class SMCAPFPolicy(GuidedController):
@@ -192,7 +194,7 @@ class SMCAPFPolicy(GuidedController):
         cruise = corner_speed(ahead, cfg.cruise_speed_mps, g.fillet_radius_m,
                               cfg.corner_rate_radps, cfg.min_speed_mps)
         near = np.clip((block["nearest_m"] - av.r_a_m) / (av.r_s_m - av.r_a_m), 0.0, 1.0)
-        speed = cruise * np.where(block["side"] != 0, 0.5 + 0.5 * near, 1.0) \
+        speed = cruise * np.where(block["slow_down"], 0.5 + 0.5 * near, 1.0) \
             * block["climb_speed"]
         hold = block["creep"]
         hold_dir = self.hold_direction(dec, block)

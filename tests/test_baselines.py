@@ -15,6 +15,7 @@ from baselines.plane import PlaneModel
 from baselines.smc_apf import (
     SlidingGains,
     SMCAPFConfig,
+    SMCAPFPolicy,
     gains_positive_definite,
     q_matrix,
     sliding_acceleration,
@@ -256,3 +257,52 @@ def test_smc_apf_probes_a_low_block_seen_first_from_near_after_its_look():
         cfg.avoidance, vertical=dataclasses.replace(cfg.avoidance.vertical,
                                                     after_look_range_m=None)))
     assert OVER not in _straight_run(block, never)["modes"]
+
+
+def test_past_lane_marks_points_beyond_a_passed_movers_lane_only_while_crossing_it():
+    """Encounter.past_lane: True only for robots in a hurry (crossing the lane of a mover
+    just let pass) whose point lies lane_depth_m or more past the place the mover was
+    seen, along the route; never with the rule off."""
+    from baselines.avoidance import Encounter, EncounterConfig
+
+    enc = Encounter(EncounterConfig(lane_depth_m=0.5))
+    enc.resize(4)
+    enc.anchor[:] = [2.0, 0.7, -0.4]
+    enc.hurry[:] = [True, True, True, False]
+    direction = np.tile([1.0, 0.0, 0.0], (4, 1))
+    points = np.array([[2.9, 0.7, -0.4],   # a post 0.9 m past the lane: beyond it
+                       [2.2, 1.2, -0.4],   # 0.2 m past: the thing let pass
+                       [1.0, 0.7, -0.4],   # behind the robot's crossing
+                       [2.9, 0.7, -0.4]])  # beyond, but not crossing
+    np.testing.assert_array_equal(enc.past_lane(points, direction), [True, False, False, False])
+    off = Encounter(EncounterConfig(lane_depth_m=0.0))
+    off.resize(4)
+    off.hurry[:] = True
+    assert not off.past_lane(points, direction).any()
+
+
+def test_smc_apf_crosses_a_shuttles_lane_without_lingering_beside_the_next_post():
+    """A dev layout (pool_obstacles perturbed with seed 500017, not a leaderboard or test
+    layout): the first post stands 0.9 m past the shuttle's lane. Having let the shuttle
+    pass, the robot must not turn round the post at half speed inside the lane, where the
+    shuttle meets it on its way back: with the lane depth it reaches the target, without
+    it (lane_depth_m 0) the shuttle hits it, in the same episode."""
+    from sur_gym.scenarios.variants import perturbed
+
+    scenario = perturbed(load_scenario("pool_obstacles"), 500017)
+    cfg = SMCAPFConfig()
+    off = dataclasses.replace(cfg, avoidance=dataclasses.replace(
+        cfg.avoidance, encounter=dataclasses.replace(cfg.avoidance.encounter,
+                                                     lane_depth_m=0.0)))
+    outcomes = []
+    for config in (cfg, off):
+        policy = SMCAPFPolicy(config)
+        env = gym.make("SUR-Obstacles-v1", scenario=scenario)
+        obs, _ = env.reset(seed=90000)
+        policy.reset(obs[None])
+        while True:
+            obs, _, terminated, truncated, info = env.step(policy.act(obs[None])[0])
+            if terminated or truncated:
+                outcomes.append((info["reached"], info["collision"]))
+                break
+    assert outcomes == [(True, False), (False, True)]
