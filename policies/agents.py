@@ -46,10 +46,10 @@ from sur_gym.world import observation_layout
 
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 # residual agents correct SMC-APF's commands (train/residual.py); the plain ones act alone
-SHIPPED = {"ppo": "ppo-v3", "sac": "sac-v0", "ppo-residual": "ppo-residual-v0",
+SHIPPED = {"ppo": "ppo-v4", "sac": "sac-v0", "ppo-residual": "ppo-residual-v0",
            "sac-residual": "sac-residual-v0"}
 # earlier agents, loadable by name for reproducing old numbers, not on the leaderboard
-ARCHIVED = {"ppo-v0": "ppo-v0", "ppo-v1": "ppo-v1", "ppo-v2": "ppo-v2"}
+ARCHIVED = {"ppo-v0": "ppo-v0", "ppo-v1": "ppo-v1", "ppo-v2": "ppo-v2", "ppo-v3": "ppo-v3"}
 # shared-parameter multi-robot agents (``sur-train --multi``): the same network and folder
 # format, a valid single-robot policy too, but shipped for and evaluated in the
 # leaderboard's multi-robot section only (docs/multi.md)
@@ -506,14 +506,16 @@ def shipped_agents() -> list[str]:
 def training_seeds(name: str) -> tuple[int, list[dict[str, Any]]] | None:
     """(the shipped seed, every seed's row of ``selection.json``) of a shipped agent, as
     ``python -m train.ship`` wrote them: per seed ``seed``, ``selection`` and ``paper``
-    (success and collision rates); None if the agent has no such file."""
+    (success and collision rates) and, where recorded, ``paper_set`` (what the second set
+    was); None if the agent has no such file."""
     folder = AGENTS_DIR / {**SHIPPED, **SHIPPED_MULTI}.get(name, "")
     record, card = folder / "selection.json", folder / "card.json"
     if name not in {**SHIPPED, **SHIPPED_MULTI} or not record.is_file() or not card.is_file():
         return None
     rows = json.loads(record.read_text())
     return int(json.loads(card.read_text())["seed"]), [
-        {"seed": int(r["seed"]), "selection": r["selection"], "paper": r["paper"]}
+        {"seed": int(r["seed"]), "selection": r["selection"], "paper": r["paper"],
+         **({"paper_set": str(r["paper_set"])} if "paper_set" in r else {})}
         for r in rows]
 
 

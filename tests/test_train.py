@@ -273,7 +273,8 @@ def test_single_robot_init_from_starts_at_the_shipped_agent_and_resume_keeps_the
 def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():
     """`sur-train --multi --init-from ppo-v2` starts from that agent: the new model must
     act exactly as it does; a model with another network is a clear error, and so is a
-    plain network started from the mirror-equivariant `ppo` (ppo-v3)."""
+    plain network started from a mirror-equivariant agent (ppo-v3; ppo-v4, `ppo`, also
+    has one more input, its coin)."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -285,7 +286,10 @@ def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():
     env = VecNormalize(MultiSURVecEnv(1, "multi_crossing"), **cfg.normalize.model_dump())
     model = PPO(cfg.policy, env, seed=0, device="cpu", **cfg.hyperparams)
     with pytest.raises(AgentLoadError, match="network does not match"):
-        warm_start(model, env, "ppo")  # mirror-equivariant: other buffers, other forward
+        warm_start(model, env, "ppo-v3")  # mirror-equivariant: other buffers, other forward
+    with pytest.raises(AgentLoadError, match="inputs of size 29 cannot start a PPO with "
+                                             "inputs of size 28"):
+        warm_start(model, env, "ppo")  # ppo-v4 also sees its coin
     assert warm_start(model, env, "ppo-v2")["name"] == "ppo"
     shipped = load_agent("ppo-v2")
     obs = np.random.default_rng(0).normal(size=(5, shipped.obs_dim))

@@ -33,3 +33,15 @@ def test_rows_give_the_shipped_seed_beside_the_mean_over_seeds(tmp_path, monkeyp
     assert mean == pytest.approx(0.7) and 0.5 <= lo < mean < hi <= 0.9
     assert paper_all.startswith("0.50 [")
     assert "## Training seeds" in "\n".join(report._md_seeds(lb))
+
+
+def test_a_record_that_names_its_second_set_is_shown_with_that_name():
+    """The shipped ppo's selection.json names its second set (train.ship's paper-like
+    selection layouts); the table must say so, not the old default."""
+    from train.ship import PAPER_SET
+
+    record = json.loads((agents.AGENTS_DIR / agents.SHIPPED["ppo"] / "selection.json")
+                        .read_text())
+    assert {r.get("paper_set") for r in record} == {PAPER_SET}
+    rows = report.training_seed_rows(SimpleNamespace(protocol={"agents": ["ppo"]}))
+    assert rows[0][5] == PAPER_SET != report.OLD_SECOND_SET
