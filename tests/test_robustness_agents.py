@@ -14,6 +14,9 @@ import pytest
 from policies.agents import AGENTS_DIR, SHIPPED, AgentLoadError, file_sha256, load_agent_dir
 
 SOURCE = AGENTS_DIR / SHIPPED["ppo"]
+#: the network's input size, that of the normalisation statistics (29 for ppo-v4: the
+#: observation and its coin)
+N = json.loads((SOURCE / "card.json").read_text())["obs_dim"]
 
 
 @pytest.fixture()
@@ -90,15 +93,15 @@ def test_an_unreadable_card_is_named(agent, text):
 
 
 @pytest.mark.parametrize("arrays, problem", [
-    ({"mean": np.full(28, np.nan)}, "finite"),
-    ({"var": np.full(28, np.inf)}, "finite"),
-    ({"var": -np.ones(28)}, "var >= 0"),
-    ({"mean": np.zeros(27)}, r"shape \(28,\)"),  # short: a raw broadcast error at act time
-    ({"mean": np.zeros((28, 1)), "var": np.ones((28, 1))}, r"shape \(28,\)"),
+    ({"mean": np.full(N, np.nan)}, "finite"),
+    ({"var": np.full(N, np.inf)}, "finite"),
+    ({"var": -np.ones(N)}, "var >= 0"),
+    ({"mean": np.zeros(N - 1)}, rf"shape \({N},\)"),  # short: a raw broadcast error at act
+    ({"mean": np.zeros((N, 1)), "var": np.ones((N, 1))}, rf"shape \({N},\)"),
     ({"clip_obs": np.array(0.0)}, "clip_obs"),
     ({"epsilon": np.array([1e-8, 1e-8])}, "epsilon"),
     ({"epsilon": None}, "no array 'epsilon'"),
-    ({"mean": np.array([{"x": 1}] * 28, dtype=object)}, "cannot read"),
+    ({"mean": np.array([{"x": 1}] * N, dtype=object)}, "cannot read"),
 ])
 def test_bad_normalization_fails_at_load_naming_the_file(agent, arrays, problem):
     write_normalization(agent, **arrays)
@@ -119,14 +122,20 @@ def test_batching_moves_a_learned_agents_actions_by_float32_rounding_only():
     """Why ``--workers 1`` and ``--workers 2`` differ for ``ppo`` (docs/evaluation.md,
     Protocol): the float32 network's matrix products take kernels chosen by batch size
     (MKL: small batches another path), so a robot's action depends on how many robots
-    share the call, by rounding only. Baselines act per robot, bit for bit."""
+    share the call, by rounding only. Baselines act per robot, bit for bit. (Every call
+    starts its robots' episodes, as a rollout does: ``ppo`` draws a coin per episode.)"""
     from policies import load_policy
 
     policy = load_policy("ppo")
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(64, policy.obs_dim))
-    together = policy.act(obs)
-    alone = np.concatenate([policy.act(obs[i:i + 1]) for i in range(len(obs))])
-    pairs = np.concatenate([policy.act(obs[i:i + 2]) for i in range(0, len(obs), 2)])
+
+    def first_action(batch):
+        policy.reset(batch)
+        return policy.act(batch)
+
+    together = first_action(obs)
+    alone = np.concatenate([first_action(obs[i:i + 1]) for i in range(len(obs))])
+    pairs = np.concatenate([first_action(obs[i:i + 2]) for i in range(0, len(obs), 2)])
     for other in (alone, pairs):
         assert np.abs(other - together).max() <= 1e-6  # the documented bound
