@@ -292,7 +292,8 @@ class GuidedController(Policy):
         Returns ``course`` (the desired horizontal course, rad), ``side`` (-1/0/+1, 0 =
         no encounter), ``deflection`` (signed turn to clear every safety circle, rad),
         ``rel``/``valid`` (the memory relative to the robot), ``d_left``/``d_right``,
-        ``nearest_idx``/``nearest_m`` (the nearest point within the vertical band),
+        ``nearest_idx``/``nearest_m``/``nearest_rel`` (the nearest point within the
+        vertical band: index, distance, offset from the robot),
         ``mode`` (the encounter mode), ``slow_down`` (robots whose speed the avoidance
         lowers: a side is latched, unless the nearest point stands beyond the lane of a
         mover the robot is crossing, :meth:`Encounter.past_lane`), and
@@ -315,7 +316,11 @@ class GuidedController(Policy):
         # the side rules look at the point that blocks the course (a post ahead), not at
         # a nearer wall beside the robot, whose far side is always "closed" by the post
         block_idx = np.where(block_idx >= 0, block_idx, nearest_idx)
-        near_rel = rel[np.arange(dec.n), block_idx] if rel.shape[1] else np.zeros((dec.n, 3))
+
+        def offset(idx: np.ndarray) -> np.ndarray:  # point idx[i] of robot i, from it
+            return rel[np.arange(dec.n), idx] if rel.shape[1] else np.zeros((dec.n, 3))
+
+        near_rel, nearest_rel = offset(block_idx), offset(nearest_idx)
         sc = self.sides.cfg
         closed = closed_sides(rel, valid & av.react, block_idx, course, sc.own_width_m,
                               2.0 * av.r_a_m, sc.gap_window_m, av.vertical_band_m)
@@ -342,13 +347,12 @@ class GuidedController(Policy):
         deflection = np.where(holding | (mode == CLEAR), 0.0,
                               np.where(side > 0, d_left, np.where(side < 0, -d_right, 0.0)))
         creep = holding | (mode == CLEAR)
-        nearest_rel = rel[np.arange(dec.n), nearest_idx] if rel.shape[1] \
-            else np.zeros((dec.n, 3))
         slow_down = (side != 0) & ~self.encounter.past_lane(dec.pos + nearest_rel, direction)
         return {"course": course, "side": side, "deflection": deflection, "rel": rel,
                 "valid": valid, "d_left": d_left, "d_right": d_right, "mode": mode,
                 "slow_down": slow_down,
-                "nearest_idx": nearest_idx, "nearest_m": nearest_m, "creep": creep,
+                "nearest_idx": nearest_idx, "nearest_m": nearest_m,
+                "nearest_rel": nearest_rel, "creep": creep,
                 "creep_speed": np.where(scanning, 0.0, self.creep_speed(dec, mode)),
                 "watch_dir": np.where(creep[:, None], watch_dir, direction)}
 

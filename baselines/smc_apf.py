@@ -210,9 +210,7 @@ class SMCAPFPolicy(GuidedController):
         acc_ff = cfg.fillet_feedforward * fillet_acceleration(ahead, speed, g.fillet_radius_m)
         # eq. (38): the repulsion of eq. (37) from the nearest point is a term of the
         # control input, an acceleration beside the velocity loop's
-        rel_near = block["rel"][np.arange(dec.n), block["nearest_idx"]] \
-            if block["rel"].shape[1] else np.zeros((dec.n, 3))
-        a_rep = apf_repulsion(rel_near, block["nearest_m"], cfg.apf_gain, av.r_s_m,
+        a_rep = apf_repulsion(block["nearest_rel"], block["nearest_m"], cfg.apf_gain, av.r_s_m,
                               cfg.apf_max_accel_mps2)
         a_guide = cfg.velocity_gain * (v_des - v)
         force = (pm.m11 * (a_guide + acc_ff - cfg.drift_compensation * a_dist + a_rep)

@@ -488,13 +488,14 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
             mean = var = None
     memory = int(io.get("echo_memory", 0))
     residual = io.get("residual")
+    tie_break = bool(io.get("tie_break", False))
     # a stacked model's input is a whole number of single observations
     single = (observation_layout(1)["sensor_range"].stop + memory * FEATURES_PER_POINT
-              + (3 if residual else 0) + int(bool(io.get("tie_break", False))))
+              + (3 if residual else 0) + int(tie_break))
     frames = max(1, int(np.prod(model.observation_space.shape)) // single)
     return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames,
                      action_repeat=int(io.get("action_repeat", 1)), echo_memory=memory,
-                     residual=residual, tie_break=bool(io.get("tie_break", False)))
+                     residual=residual, tie_break=tie_break)
 
 
 def shipped_agents() -> list[str]:

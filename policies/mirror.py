@@ -29,20 +29,31 @@ from sur_gym.symmetry import ACTION_REFLECTION_SIGNS, heading_entries, observati
 from sur_gym.world import OBS_BASE_SIZE, observation_size
 
 
-def reflection_masks(obs_dim: int, tie_break: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """(keep, reflect): multipliers of an input of size ``obs_dim`` for the direct and
-    the reflected pass (the heading entries 0 in both). Only the plain observation, with
-    ``tie_break`` followed by the coin (negated by the reflection): memory, residual or
-    stacked inputs have no reflection defined here."""
+def _beams(obs_dim: int, tie_break: bool) -> int:
+    """Beams of the plain observation in an input of size ``obs_dim`` (with
+    ``tie_break`` followed by the coin); memory, residual or stacked inputs have no
+    reflection defined here."""
     coins = int(tie_break)
     n_beams = obs_dim - coins - OBS_BASE_SIZE
     if n_beams < 1 or observation_size(n_beams) + coins != obs_dim:
         raise ValueError(f"a mirror-equivariant policy takes the plain observation"
                          f"{' and a coin' if coins else ''}, got {obs_dim} inputs")
+    return n_beams
+
+
+def input_reflection_signs(obs_dim: int, tie_break: bool = False) -> np.ndarray:
+    """[obs_dim] +-1: the reflection of the network's input, the observation's
+    (:func:`sur_gym.symmetry.observation_reflection_signs`), then the coin's (-1)."""
+    return np.concatenate([observation_reflection_signs(_beams(obs_dim, tie_break)),
+                           -np.ones(int(tie_break))])
+
+
+def reflection_masks(obs_dim: int, tie_break: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(keep, reflect): multipliers of an input of size ``obs_dim`` for the direct and
+    the reflected pass (the heading entries 0 in both)."""
     keep = np.ones(obs_dim)
-    keep[heading_entries(n_beams)] = 0.0
-    signs = np.concatenate([observation_reflection_signs(n_beams), -np.ones(coins)])
-    return keep, signs * keep
+    keep[heading_entries(_beams(obs_dim, tie_break))] = 0.0
+    return keep, input_reflection_signs(obs_dim, tie_break) * keep
 
 
 def episode_coin(obs: np.ndarray) -> np.ndarray:

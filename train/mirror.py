@@ -9,8 +9,7 @@ from __future__ import annotations
 import numpy as np
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 
-from sur_gym.symmetry import observation_reflection_signs
-from sur_gym.world import OBS_BASE_SIZE
+from policies.mirror import input_reflection_signs
 
 
 class ReflectedRunningMeanStd(RunningMeanStd):
@@ -32,9 +31,7 @@ class ReflectedRunningMeanStd(RunningMeanStd):
 def reflect_statistics(normalized, tie_break: bool = False) -> None:
     """Give a fresh ``VecNormalize`` statistics whose mean stays 0 where a reflection
     negates the input (with ``tie_break`` the coin after the observation too)."""
-    obs_dim = int(normalized.obs_rms.mean.shape[0]) - int(tie_break)
-    odd = observation_reflection_signs(obs_dim - OBS_BASE_SIZE) < 0
-    odd = np.concatenate([odd, np.ones(int(tie_break), dtype=bool)])
+    odd = input_reflection_signs(int(normalized.obs_rms.mean.shape[0]), tie_break) < 0
     normalized.obs_rms = ReflectedRunningMeanStd(odd, normalized.obs_rms)
 
 
