@@ -14,7 +14,7 @@ import pytest
 from policies.agents import AGENTS_DIR, SHIPPED, AgentLoadError, file_sha256, load_agent_dir
 
 SOURCE = AGENTS_DIR / SHIPPED["ppo"]
-#: the network's input size, that of the normalisation statistics (29 for ppo-v4: the
+#: the network's input size, that of the normalisation statistics (29 for ppo-v5: the
 #: observation and its coin)
 N = json.loads((SOURCE / "card.json").read_text())["obs_dim"]
 

@@ -273,7 +273,7 @@ def test_single_robot_init_from_starts_at_the_shipped_agent_and_resume_keeps_the
 def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():
     """`sur-train --multi --init-from ppo-v2` starts from that agent: the new model must
     act exactly as it does; a model with another network is a clear error, and so is a
-    plain network started from a mirror-equivariant agent (ppo-v3; ppo-v4, `ppo`, also
+    plain network started from a mirror-equivariant agent (ppo-v3; ppo-v4 and ppo-v5, `ppo`, also
     has one more input, its coin)."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
@@ -289,7 +289,7 @@ def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():
         warm_start(model, env, "ppo-v3")  # mirror-equivariant: other buffers, other forward
     with pytest.raises(AgentLoadError, match="inputs of size 29 cannot start a PPO with "
                                              "inputs of size 28"):
-        warm_start(model, env, "ppo")  # ppo-v4 also sees its coin
+        warm_start(model, env, "ppo")  # ppo-v5 also sees its coin
     assert warm_start(model, env, "ppo-v2")["name"] == "ppo"
     shipped = load_agent("ppo-v2")
     obs = np.random.default_rng(0).normal(size=(5, shipped.obs_dim))
@@ -705,4 +705,8 @@ def test_the_training_benchmark_times_the_shipped_ppo_configuration():
     assert card["env_id"] == env_id
     assert load_config(algo, path, env_id=env_id).model_dump() == card["hyperparams"]
     plain = load_config(*TRAIN_ROWS["ppo-plain"][::2], env_id=TRAIN_ROWS["ppo-plain"][1])
-    assert not plain.mirror and plain.hyperparams == card["hyperparams"]["hyperparams"]
+    # ppo-plain: the same batches with a plain network (ppo.yml keeps 8 epochs)
+    batches = ("n_steps", "batch_size")
+    assert not plain.mirror and plain.n_envs == card["hyperparams"]["n_envs"]
+    assert ({k: plain.hyperparams[k] for k in batches}
+            == {k: card["hyperparams"]["hyperparams"][k] for k in batches})

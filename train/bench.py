@@ -8,12 +8,12 @@ SB3 trains, updates included: the model is built exactly as ``sur-train`` builds
 then timed from one rollout start to the first rollout start at least ``seconds`` later,
 so every timed step carries its share of the gradient updates. The rows:
 
-- ``ppo``: the configuration of the shipped PPO agent (``ppo-v4``:
-  ``train/hyperparams/ppo-coin.yml``, the ``SUR-Obstacles-v1`` block; a test checks it
+- ``ppo``: the configuration of the shipped PPO agent (``ppo-v5``:
+  ``train/hyperparams/ppo-coin-e4.yml``, the ``SUR-Obstacles-v1`` block; a test checks it
   against the agent's card), a mirror-equivariant network with a coin input, two passes
-  per forward;
-- ``ppo-plain``: the same batches with a plain network (``train/hyperparams/ppo.yml``,
-  ``SUR-Obstacles-v1``; ``ppo-v1``'s configuration);
+  per forward, 4 epochs per update;
+- ``ppo-plain``: the same batches with a plain network and 8 epochs
+  (``train/hyperparams/ppo.yml``, ``SUR-Obstacles-v1``; ``ppo-v1``'s configuration);
 - ``ppo-16env``: the earlier v0 configuration (16 envs, n_steps 256, batch 512, 10 epochs:
   the ``SUR-Obstacles-v0`` block of ``ppo.yml``);
 - ``sac``: the SAC configuration for v1 (``train/hyperparams/sac.yml``, ``SUR-Obstacles-v1``).
@@ -34,7 +34,7 @@ from train.config import HYPERPARAMS_DIR, load_config
 from train.run import configure_threads, new_model, training_envs, wrap_vec_env
 
 #: name -> (algorithm, env id block, hyperparameter file)
-TRAIN_ROWS = {"ppo": ("ppo", "SUR-Obstacles-v1", HYPERPARAMS_DIR / "ppo-coin.yml"),
+TRAIN_ROWS = {"ppo": ("ppo", "SUR-Obstacles-v1", HYPERPARAMS_DIR / "ppo-coin-e4.yml"),
               "ppo-plain": ("ppo", "SUR-Obstacles-v1", HYPERPARAMS_DIR / "ppo.yml"),
               "ppo-16env": ("ppo", "SUR-Obstacles-v0", HYPERPARAMS_DIR / "ppo.yml"),
               "sac": ("sac", "SUR-Obstacles-v1", HYPERPARAMS_DIR / "sac.yml")}

@@ -1,7 +1,7 @@
 # ppo-coin.yml with 4 epochs per update instead of 8, the one difference (`n_epochs: 4`):
 # `sur-train --algo ppo --hyperparams train/hyperparams/ppo-coin-e4.yml`. The update's
 # forward and backward passes are 80 % of PPO's time here, so half the epochs is about
-# twice the steps per second (docs/training.md, tenth session); a candidate, not shipped.
+# twice the steps per second (docs/training.md, tenth session); shipped as ppo-v5.
 common: &common
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, gamma: 0.995}
