@@ -19,6 +19,14 @@ what lets it keep a side once it has turned. With ``tie_break`` the network also
 coin, +-1 per episode, as one more input after the observation, which the reflection
 negates: the policy stays equivariant in (observation, coin), and in an exact tie the
 coin says which side; :func:`episode_coin` is the exported agent's.
+
+With ``canonical`` (and ``tie_break``) one pass replaces the two: the network sees the
+observation reflected into the coin's frame (``R o`` when the coin is -1, ``o`` when it is
++1, the coin then always +1), and for a coin of -1 its mean is reflected back
+(``S g(R o)``), its value taken as it is. The policy is equivariant in (observation, coin)
+exactly as the two-pass one, and no less general: an equivariant policy is fixed by what
+it does for the coin +1, which is what g learns. Half the arithmetic per step and per
+update.
 """
 
 from __future__ import annotations
@@ -77,12 +85,14 @@ def _policy_class():
         docstring). Gaussian actions only (no gSDE)."""
 
         def __init__(self, observation_space, action_space, *args, tie_break: bool = False,
-                     **kwargs):
+                     canonical: bool = False, **kwargs):
             super().__init__(observation_space, action_space, *args, **kwargs)
             if not isinstance(self.action_dist, DiagGaussianDistribution):
                 raise ValueError("MirrorActorCriticPolicy needs a Gaussian action "
                                  "distribution (use_sde is not supported)")
-            self.tie_break = bool(tie_break)
+            if canonical and not tie_break:
+                raise ValueError("canonical needs tie_break: the coin says which frame")
+            self.tie_break, self.canonical = bool(tie_break), bool(canonical)
             keep, reflect = reflection_masks(int(np.prod(observation_space.shape)),
                                              self.tie_break)
             self.register_buffer("obs_keep", th.as_tensor(keep, dtype=th.float32))
@@ -91,19 +101,29 @@ def _policy_class():
                                  th.as_tensor(ACTION_REFLECTION_SIGNS, dtype=th.float32))
 
         def _get_constructor_parameters(self):
-            return {**super()._get_constructor_parameters(), "tie_break": self.tie_break}
+            return {**super()._get_constructor_parameters(), "tie_break": self.tie_break,
+                    "canonical": self.canonical}
 
-        def _mean_and_value(self, obs):
-            obs = obs.float()
-            n = obs.shape[0]
-            both = th.cat([obs * self.obs_keep, obs * self.obs_reflect], dim=0)
-            features = self.extract_features(both)
+        def _network(self, inputs):
+            features = self.extract_features(inputs)
             if self.share_features_extractor:
                 latent_pi, latent_vf = self.mlp_extractor(features)
             else:
                 latent_pi = self.mlp_extractor.forward_actor(features[0])
                 latent_vf = self.mlp_extractor.forward_critic(features[1])
-            mean, value = self.action_net(latent_pi), self.value_net(latent_vf)
+            return self.action_net(latent_pi), self.value_net(latent_vf)
+
+        def _mean_and_value(self, obs):
+            obs = obs.float()
+            if self.canonical:
+                # the coin (last input; normalised with a zero mean, so its sign is kept)
+                flip = obs[:, -1:] < 0
+                mean, value = self._network(obs * th.where(flip, self.obs_reflect,
+                                                           self.obs_keep))
+                return th.where(flip, mean * self.act_reflect, mean), value
+            n = obs.shape[0]
+            mean, value = self._network(th.cat([obs * self.obs_keep, obs * self.obs_reflect],
+                                               dim=0))
             return (0.5 * (mean[:n] + mean[n:] * self.act_reflect),
                     0.5 * (value[:n] + value[n:]))
 

@@ -92,17 +92,20 @@ def test_a_mirror_agent_acts_as_the_mirror_image_of_itself(tmp_path):
         start_config("sac", str(path), "SUR-Obstacles-v1", None)
 
 
-def test_the_coin_breaks_a_tie_and_the_policy_stays_mirror_equivariant(tmp_path):
+@pytest.mark.parametrize("canonical", [False, True])
+def test_the_coin_breaks_a_tie_and_the_policy_stays_mirror_equivariant(tmp_path, canonical):
     """tie_break: the network sees a per-episode coin after the observation. Trained (a
     tiny run) and exported, its action on the reflected observation with the other coin is
     the reflected action, exactly; on an exactly symmetric observation the two coins give
     mirror-image actions that differ (the tie is broken); the agent's coin is the same for
-    the same first observation and takes both values."""
+    the same first observation and takes both values. With canonical the same holds with
+    one network pass per observation instead of two."""
     from policies.mirror import episode_coin
 
     path = tmp_path / "ppo.yml"
     path.write_text(SMALL.replace("HYPER", PPO_HYPER).replace(
-        "  n_envs: 4", "  mirror: true\n  tie_break: true\n  n_envs: 4"))
+        "  n_envs: 4", "  mirror: true\n  tie_break: true\n"
+        + ("  canonical: true\n" if canonical else "") + "  n_envs: 4"))
     assert train_main(["--algo", "ppo", "--hyperparams", str(path), "--out",
                        str(tmp_path / "runs"), "--timesteps", "256", "--no-progress"]) == 0
     agent = load_agent_dir(tmp_path / "runs" / "ppo" / "seed0" / "export")
@@ -132,10 +135,21 @@ def test_the_coin_breaks_a_tie_and_the_policy_stays_mirror_equivariant(tmp_path)
     agent.reset(obs)
     agent.act(obs)
     np.testing.assert_array_equal(agent._coin, coins)
+    # the network's rows per observation: two passes (o and R o), or one
+    rows = []
+    hook = agent.sb3_policy.mlp_extractor.policy_net.register_forward_hook(
+        lambda module, args, out: rows.append(args[0].shape[0]))
+    agent.act(obs)
+    hook.remove()
+    assert rows == [len(obs) * (1 if canonical else 2)]
     bad = tmp_path / "bad.yml"
     bad.write_text(path.read_text().replace("  mirror: true\n", ""))
     with pytest.raises(ConfigError, match="tie_break .* needs mirror"):
         load_config("ppo", str(bad), env_id="SUR-Obstacles-v1")
+    if canonical:
+        bad.write_text(path.read_text().replace("  tie_break: true\n", ""))
+        with pytest.raises(ConfigError, match="canonical .* needs tie_break"):
+            load_config("ppo", str(bad), env_id="SUR-Obstacles-v1")
 
 
 def test_the_training_coin_is_kept_through_an_episode_and_drawn_anew_at_its_end():

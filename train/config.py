@@ -113,6 +113,9 @@ class TrainConfig(_Model):
     # reflection negates, so that an exactly symmetric state has a side to take
     # (train/mirror.py); the exported agent draws its own
     tie_break: bool = False
+    # with tie_break: one network pass instead of two, on the observation reflected into
+    # the coin's frame (policies/mirror.py); as equivariant, half the arithmetic
+    canonical: bool = False
     distribution: DistributionSpec = DistributionSpec()
     # stages of training distributions one after another by env step (train/curriculum.py),
     # instead of one distribution; [] : none
@@ -227,6 +230,9 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
     if cfg.tie_break and not cfg.mirror:
         raise ConfigError(f"{path} [{env_id}]: tie_break is an input of the mirror-equivariant "
                           "policy: it needs mirror: true")
+    if cfg.canonical and not cfg.tie_break:
+        raise ConfigError(f"{path} [{env_id}]: canonical reflects the observation into the "
+                          "coin's frame: it needs tie_break: true")
     plain = [name for name, used in (("echo_memory", cfg.echo_memory > 0),
                                      ("pretrain", cfg.pretrain is not None),
                                      ("residual", cfg.residual is not None)) if used]

@@ -148,7 +148,8 @@ def new_model(algo: str, cfg, env, seed: int, tensorboard_log: str | None = None
         policy = mirror_policy_class()
     if cfg.tie_break:
         hyperparams["policy_kwargs"] = {**hyperparams.get("policy_kwargs", {}),
-                                        "tie_break": True}
+                                        "tie_break": True,
+                                        **({"canonical": True} if cfg.canonical else {})}
     return algorithm(algo).model_class()(policy, env, seed=seed, verbose=0, device="cpu",
                                          tensorboard_log=tensorboard_log, **hyperparams)
 
