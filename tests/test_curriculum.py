@@ -83,3 +83,34 @@ def test_a_run_switches_stage_and_learning_rate_at_the_boundary_and_on_resume(tm
     assert last.policy.optimizer.param_groups[0]["lr"] == pytest.approx(1e-4)
     summary = json.loads((run / "run.json").read_text())
     assert [s["learning_rate"] for s in summary["config"]["curriculum"]] == [3e-4, 1e-4]
+
+
+def test_a_stage_lowers_its_learning_rate_linearly_to_its_final_rate(tmp_path):
+    """final_learning_rate: the stage's rate falls linearly from its learning_rate at its
+    first step to the final rate at its last (the last stage: n_timesteps of the YAML);
+    SB3 uses the rate set after each rollout for the update that follows."""
+    from stable_baselines3 import PPO
+
+    text = (CURRICULUM.replace("n_timesteps: 256", "n_timesteps: 512")
+            .replace("timesteps: 192", "timesteps: 128")
+            .replace("    - learning_rate: 1.0e-4\n",
+                     "    - learning_rate: 1.0e-4\n      final_learning_rate: 2.0e-5\n"))
+    args = ["--algo", "ppo", "--hyperparams", str(write(tmp_path, text)), "--eval-freq",
+            "1000", "--checkpoint-freq", "1000", "--no-progress"]
+
+    def last_rate(timesteps: int) -> float:
+        out = tmp_path / f"runs{timesteps}"
+        assert train_main([*args, "--out", str(out), "--timesteps", str(timesteps)]) == 0
+        model = PPO.load(out / "ppo" / "seed0" / "final_model.zip", device="cpu")
+        return model.policy.optimizer.param_groups[0]["lr"]
+
+    # rollouts of 4 x 32 = 128 steps; the update after the one ending at step s uses the
+    # rate at s: stage 1 starts at 128 with its learning_rate
+    assert last_rate(128) == pytest.approx(1e-4)
+    assert last_rate(256) == pytest.approx(1e-4 - 8e-5 * (256 - 128) / 384)
+    assert last_rate(512) == pytest.approx(2e-5)
+    with pytest.raises(ConfigError, match="numeric hyperparams learning_rate"):
+        load_config("ppo", write(tmp_path, text
+                                 .replace("    - learning_rate: 1.0e-4\n      final", "    - final")
+                                 .replace("      learning_rate: 3.0e-4\n", "")
+                                 .replace("learning_rate: 5.0e-4", "learning_rate: lin_3e-4")))

@@ -59,6 +59,9 @@ class CurriculumStage(_Model):
     distribution: DistributionSpec
     # None: the hyperparams' learning_rate
     learning_rate: float | None = Field(None, gt=0)
+    # the rate falls linearly from learning_rate to this by the stage's last step
+    # (None: it stays)
+    final_learning_rate: float | None = Field(None, gt=0)
 
 
 class ShapingSpec(_Model):
@@ -162,7 +165,8 @@ class TrainConfig(_Model):
             raise ValueError(f"curriculum: the stages before the last take "
                              f"{sum(stage.timesteps for stage in earlier)} steps, not fewer "
                              f"than n_timesteps ({self.n_timesteps})")
-        if any(stage.learning_rate is not None for stage in self.curriculum) \
+        if any(stage.learning_rate is not None or stage.final_learning_rate is not None
+               for stage in self.curriculum) \
                 and not isinstance(self.hyperparams.get("learning_rate", 0.0), (int, float)):
             raise ValueError("curriculum: a stage's learning_rate needs a numeric "
                              "hyperparams learning_rate")
@@ -176,6 +180,14 @@ class TrainConfig(_Model):
         starts = np.cumsum([0] + [s.timesteps for s in self.curriculum[:-1]])
         return [(int(start), s.distribution, s.learning_rate)
                 for start, s in zip(starts, self.curriculum)]
+
+    def final_learning_rates(self) -> list[tuple[float | None, int]]:
+        """``(final learning rate or None, the step after the stage's last)`` of every
+        stage (:func:`train.curriculum.curriculum_callback`)."""
+        starts = [start for start, _, _ in self.stages()]
+        ends = starts[1:] + [self.n_timesteps]
+        finals = [s.final_learning_rate for s in self.curriculum] or [None]
+        return list(zip(finals, ends))
 
     def with_pool_size(self, most: int) -> TrainConfig:
         """This config with at most ``most`` layouts per level in every stage's pool."""

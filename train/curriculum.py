@@ -42,11 +42,18 @@ class Curriculum(ScenarioSource):
         return self.pools[self.stage].sample(rng)
 
 
-def curriculum_callback(source: Curriculum, learning_rates: Sequence[float | None]):
+def curriculum_callback(source: Curriculum, learning_rates: Sequence[float | None],
+                        final_rates: Sequence[tuple[float | None, int]] | None = None):
     """An SB3 callback that keeps ``source.stage`` at the model's step count and sets the
-    stage's learning rate (``None``: the model's own, from its hyperparameters)."""
+    stage's learning rate (``None``: the model's own, from its hyperparameters). A stage
+    with a final rate in ``final_rates`` (``(rate or None, the step after the stage's
+    last)`` per stage) lowers its rate linearly to it, set anew after every rollout (SB3
+    reads the rate when the update starts)."""
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.utils import FloatSchedule
+
+    finals = list(final_rates) if final_rates is not None else [(None, 0)] * len(
+        learning_rates)
 
     class CurriculumStep(BaseCallback):
         def _on_training_start(self) -> None:
@@ -58,12 +65,26 @@ def curriculum_callback(source: Curriculum, learning_rates: Sequence[float | Non
             self._follow()
             return True
 
+        def _on_rollout_end(self) -> None:
+            self._follow(force=finals[source.stage][0] is not None)
+
+        def rate_now(self, stage: int) -> float | None:
+            """The stage's rate at the model's step (None: the model's own)."""
+            rate = learning_rates[stage]
+            final, end = finals[stage]
+            if final is None:
+                return rate
+            start = source.starts_step[stage]
+            first = rate if rate is not None else float(self.model.learning_rate)
+            done = min(max((self.model.num_timesteps - start) / max(end - start, 1), 0.0), 1.0)
+            return first + (final - first) * done
+
         def _follow(self, force: bool = False) -> None:
             stage = source.stage_at(self.model.num_timesteps)
             if stage == source.stage and not force:
                 return
             source.stage = stage
-            rate = learning_rates[stage]
+            rate = self.rate_now(stage)
             self.model.lr_schedule = (self._own_schedule if rate is None
                                       else FloatSchedule(rate))
             self.logger.record("curriculum/stage", stage)
