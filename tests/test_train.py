@@ -703,12 +703,18 @@ def test_the_training_benchmark_times_the_shipped_ppo_configuration():
     algo, env_id, path = TRAIN_ROWS["ppo"]
     card = json.loads((AGENTS_DIR / SHIPPED["ppo"] / "card.json").read_text())
     assert card["env_id"] == env_id
-    config = load_config(algo, path, env_id=env_id)
-    trained = card["hyperparams"]
-    # a setting added after the card was written must hold its default there
-    defaults = {name: field.default for name, field in type(config).model_fields.items()}
-    assert {k: v for k, v in config.model_dump().items()
-            if k in trained or v != defaults[k]} == trained
+    def known(now, then):
+        """``now`` without the settings added after the card was written (``then``), which
+        must be off (None or False) in the file"""
+        if isinstance(now, dict) and isinstance(then, dict):
+            assert all(now[k] in (None, False) for k in now.keys() - then.keys())
+            return {k: known(v, then[k]) for k, v in now.items() if k in then}
+        if isinstance(now, list) and isinstance(then, list) and len(now) == len(then):
+            return [known(a, b) for a, b in zip(now, then)]
+        return now
+
+    dumped = load_config(algo, path, env_id=env_id).model_dump()
+    assert known(dumped, card["hyperparams"]) == card["hyperparams"]
     plain = load_config(*TRAIN_ROWS["ppo-plain"][::2], env_id=TRAIN_ROWS["ppo-plain"][1])
     # ppo-plain: the same batches with a plain network (ppo.yml keeps 8 epochs)
     batches = ("n_steps", "batch_size")
