@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import sur_gym  # noqa: F401  (registers the envs)
-from policies.agents import load_agent_dir
+from policies.agents import AgentLoadError, load_agent_dir
 from sur_gym.scenarios import Scenario, load_scenario
 from sur_gym.scenarios.variants import mirrored
 from sur_gym.symmetry import ACTION_REFLECTION_SIGNS, observation_reflection_signs
@@ -150,6 +150,17 @@ def test_the_coin_breaks_a_tie_and_the_policy_stays_mirror_equivariant(tmp_path,
         bad.write_text(path.read_text().replace("  tie_break: true\n", ""))
         with pytest.raises(ConfigError, match="canonical .* needs tie_break"):
             load_config("ppo", str(bad), env_id="SUR-Obstacles-v1")
+        # the same weights in a two-pass network are another policy: no warm start
+        from stable_baselines3 import PPO
+
+        from train.export import warm_start
+
+        run = tmp_path / "runs" / "ppo" / "seed0"
+        model = PPO.load(run / "final_model.zip", device="cpu")
+        assert warm_start(model, None, run / "export")["from"]
+        model.policy.canonical = False
+        with pytest.raises(AgentLoadError, match="canonical True, the model's False"):
+            warm_start(model, None, run / "export")
 
 
 def test_the_training_coin_is_kept_through_an_episode_and_drawn_anew_at_its_end():

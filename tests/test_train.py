@@ -703,6 +703,7 @@ def test_the_training_benchmark_times_the_shipped_ppo_configuration():
     algo, env_id, path = TRAIN_ROWS["ppo"]
     card = json.loads((AGENTS_DIR / SHIPPED["ppo"] / "card.json").read_text())
     assert card["env_id"] == env_id
+
     def known(now, then):
         """``now`` without the settings added after the card was written (``then``), which
         must be off (None or False) in the file"""

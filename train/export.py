@@ -117,6 +117,11 @@ def warm_start(model, vec_normalize, path: str | Path, count: float = 1e5) -> di
         raise AgentLoadError(f"{folder}: a {card.get('algo')} agent with inputs of size "
                              f"{card['obs_dim']} cannot start a {type(model).__name__} with "
                              f"inputs of size {obs_dim}")
+    # the same weights in a one-pass and a two-pass mirror network are other policies
+    passes = [bool(getattr(p, "canonical", False)) for p in (source.sb3_policy, model.policy)]
+    if passes[0] != passes[1]:
+        raise AgentLoadError(f"{folder}: network does not match the model's (canonical "
+                             f"{passes[0]}, the model's {passes[1]})")
     try:
         model.policy.load_state_dict(source.sb3_policy.state_dict())
     except RuntimeError as err:  # another architecture
