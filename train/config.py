@@ -181,13 +181,13 @@ class TrainConfig(_Model):
         return [(int(start), s.distribution, s.learning_rate)
                 for start, s in zip(starts, self.curriculum)]
 
-    def final_learning_rates(self) -> list[tuple[float | None, int]]:
-        """``(final learning rate or None, the step after the stage's last)`` of every
-        stage (:func:`train.curriculum.curriculum_callback`)."""
-        starts = [start for start, _, _ in self.stages()]
-        ends = starts[1:] + [self.n_timesteps]
+    def learning_rate_plan(self) -> list[tuple[float | None, float | None, int]]:
+        """``(learning rate or None, final rate or None, the step after the stage's last)``
+        of every stage (:func:`train.curriculum.curriculum_callback`)."""
+        stages = self.stages()
+        ends = [start for start, _, _ in stages[1:]] + [self.n_timesteps]
         finals = [s.final_learning_rate for s in self.curriculum] or [None]
-        return list(zip(finals, ends))
+        return [(rate, final, end) for (_, _, rate), final, end in zip(stages, finals, ends)]
 
     def with_pool_size(self, most: int) -> TrainConfig:
         """This config with at most ``most`` layouts per level in every stage's pool."""

@@ -42,18 +42,15 @@ class Curriculum(ScenarioSource):
         return self.pools[self.stage].sample(rng)
 
 
-def curriculum_callback(source: Curriculum, learning_rates: Sequence[float | None],
-                        final_rates: Sequence[tuple[float | None, int]] | None = None):
+def curriculum_callback(source: Curriculum,
+                        plan: Sequence[tuple[float | None, float | None, int]]):
     """An SB3 callback that keeps ``source.stage`` at the model's step count and sets the
-    stage's learning rate (``None``: the model's own, from its hyperparameters). A stage
-    with a final rate in ``final_rates`` (``(rate or None, the step after the stage's
-    last)`` per stage) lowers its rate linearly to it, set anew after every rollout (SB3
-    reads the rate when the update starts)."""
+    stage's learning rate. ``plan`` per stage (``TrainConfig.learning_rate_plan``): its
+    rate (``None``: the model's own, from its hyperparameters), its final rate (``None``:
+    none) and the step after its last; a stage with a final rate lowers its rate linearly
+    to it, set anew after every rollout (SB3 reads the rate when the update starts)."""
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.utils import FloatSchedule
-
-    finals = list(final_rates) if final_rates is not None else [(None, 0)] * len(
-        learning_rates)
 
     class CurriculumStep(BaseCallback):
         def _on_training_start(self) -> None:
@@ -66,12 +63,11 @@ def curriculum_callback(source: Curriculum, learning_rates: Sequence[float | Non
             return True
 
         def _on_rollout_end(self) -> None:
-            self._follow(force=finals[source.stage][0] is not None)
+            self._follow(force=plan[source.stage][1] is not None)
 
         def rate_now(self, stage: int) -> float | None:
             """The stage's rate at the model's step (None: the model's own)."""
-            rate = learning_rates[stage]
-            final, end = finals[stage]
+            rate, final, end = plan[stage]
             if final is None:
                 return rate
             start = source.starts_step[stage]

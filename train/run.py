@@ -319,8 +319,7 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
                                    save_vecnormalize=True)
     callbacks = CallbackList([
         StopOnRequest(stop),
-        *([curriculum_callback(source, [rate for _, _, rate in cfg.stages()],
-                               cfg.final_learning_rates())]
+        *([curriculum_callback(source, cfg.learning_rate_plan())]
           if isinstance(source, Curriculum) else []),
         *([FreezeActor(cfg.freeze_actor_steps)] if cfg.freeze_actor_steps > 0 else []),
         *([KeepImitating(labels, cfg.pretrain, seed)] if labels is not None else []),
