@@ -200,6 +200,23 @@ def test_paper_like_layouts_vary_the_paper_scenarios_and_never_the_test_ones():
         LayoutPool({"easy": 1.0}, 5, seed=0, paper_fraction=1.0)
 
 
+def test_paper_like_layouts_move_obstacles_across_the_path_as_far_as_configured():
+    """``paper_across_m``: the thin post of ``table3`` (on its straight path, which runs
+    along x) ends up at most that far beside the line, and the draws use the range."""
+    from train.distribution import LayoutPool
+
+    def post_offsets(across_m):
+        pool = LayoutPool({"easy": 1.0}, 150, seed=5, paper_fraction=0.5,
+                          paper_across_m=across_m)
+        return np.array([abs(s.obstacles[0].center_m[1] - s.path_array(0)[0, 1])
+                         for s in pool.paper_pool if s.name.startswith("table3")])
+
+    narrow, wide = post_offsets(0.15), post_offsets(0.3)
+    assert len(narrow) >= 10 and len(wide) >= 10
+    assert narrow.max() <= 0.15 + 1e-9 < wide.max() <= 0.3 + 1e-9
+    assert (wide > 0.2).sum() >= 2  # uniform on [-0.3, 0.3]: a third of the draws
+
+
 def test_frame_stacked_agent_sees_what_vecframestack_gave_it_in_training(tmp_path):
     """The exported policy's own history must equal SB3's VecFrameStack over the same
     normalised observations, across an autoreset, or the agent acts on inputs it never saw."""

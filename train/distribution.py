@@ -94,10 +94,10 @@ def clear(scenario: Scenario) -> Scenario:
     return Scenario.model_validate(d)
 
 
-def paper_like(rng: np.random.Generator) -> Scenario:
+def paper_like(rng: np.random.Generator, across_m: float = 0.15) -> Scenario:
     """A training layout like one of the paper's six scenarios (drawn uniformly): its
     obstacles moved by :func:`sur_gym.scenarios.variants.perturbed` (up to 0.3 m along and
-    0.15 m across the path) with a seed from :data:`PAPER_PERTURB_SEEDS`, and with
+    ``across_m`` across the path) with a seed from :data:`PAPER_PERTURB_SEEDS`, and with
     probability 1/2 mirrored. Why: the procedural levels never show the paper's long
     straight legs at 1 m depth (the target 13 m away at the start, beyond the generator's
     range) nor its shallow pools, and a policy trained only on them meets those
@@ -105,7 +105,7 @@ def paper_like(rng: np.random.Generator) -> Scenario:
     report's variants are never drawn."""
     base = load_scenario(SHIPPED_SCENARIOS[int(rng.integers(len(SHIPPED_SCENARIOS)))])
     seed = int(rng.integers(*PAPER_PERTURB_SEEDS))
-    layout = perturbed(base, seed) if base.obstacles else base
+    layout = perturbed(base, seed, across_m=across_m) if base.obstacles else base
     mirror = rng.uniform() < 0.5
     if mirror:
         layout = mirrored(layout)
@@ -119,11 +119,13 @@ class LayoutPool(ScenarioSource):
     paths that bend back on themselves (``generate_procedural(turns="one-way")``), a
     fraction ``tight_fraction`` passed through :func:`tighten` and a fraction
     ``clear_fraction`` through :func:`clear`. With ``paper_fraction`` > 0 that share of the
-    resets draws from a further pool of ``pool_size`` :func:`paper_like` layouts."""
+    resets draws from a further pool of ``pool_size`` :func:`paper_like` layouts, their
+    obstacles moved up to ``paper_across_m`` across the path."""
 
     def __init__(self, levels: dict[str, float], pool_size: int, seed: int,
                  tight_fraction: float = 0.0, one_way_fraction: float = 0.0,
-                 clear_fraction: float = 0.0, paper_fraction: float = 0.0):
+                 clear_fraction: float = 0.0, paper_fraction: float = 0.0,
+                 paper_across_m: float = 0.15):
         if not 0.0 <= paper_fraction < 1.0:
             raise ValueError(f"paper_fraction must be in [0, 1), got {paper_fraction}")
         names = sorted(levels)
@@ -150,8 +152,8 @@ class LayoutPool(ScenarioSource):
             self.pools.append(pool)
         self.paper_fraction = float(paper_fraction)
         paper_rng = np.random.default_rng([seed, 8726])  # the level pools stay as they were
-        self.paper_pool = [paper_like(paper_rng) for _ in range(pool_size if paper_fraction
-                                                                 else 0)]
+        self.paper_pool = [paper_like(paper_rng, paper_across_m)
+                           for _ in range(pool_size if paper_fraction else 0)]
 
     def sample(self, rng: np.random.Generator) -> Scenario:
         # no extra draw at 0: the reset streams of configurations without it unchanged
