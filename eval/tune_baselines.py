@@ -5,7 +5,9 @@ The **dev set** (:func:`dev_episodes`):
 - procedural layouts ``procedural-{easy,medium,hard}@<seed>``, layout seeds 500000-500199;
 - variants of the six paper scenarios (``sur_gym.scenarios.variants``): the mirror image,
   the static obstacles shifted +-0.15 m and +-0.3 m sideways (:data:`DEV_SHIFTS_M`), and
-  perturbed layouts with perturbation seeds 500000 and up;
+  perturbed layouts with perturbation seeds 500000 and up; with ``conditions`` (``--conditions``)
+  also the mirror image in other water (mean currents of :data:`DEV_CURRENTS`) and, in a
+  pool, in other pools (walls moved by :data:`DEV_POOL_OFFSETS_M`);
 - episode seeds 90000 and up everywhere.
 
 Never used here: the leaderboard's suites (``eval/suites/*.yaml``: their layouts), its
@@ -16,9 +18,11 @@ The **test set** (:func:`test_episodes`, for the report, never for a choice): th
 scenarios as shipped and variants whose geometry the dev set never contains: the static
 obstacles shifted +-0.1, +-0.2 and +-0.25 m (:data:`TEST_SHIFTS_M`), perturbed layouts
 with perturbation seeds 100-109, and the mirror images of those shifts and of the first
-five perturbations (not the plain mirror image: the dev set has it); episode seeds 0-9.
-Its groups are the kinds of variant (``<name>~mirrored``, ``~shifted``, ``~perturbed``;
-a mirrored shift counts as mirrored).
+five perturbations (not the plain mirror image: the dev set has it), and the shipped
+layout in other water (:data:`TEST_CURRENTS`: 0.05 and 0.1 m/s towards +x, +y, -x, -y)
+and other pools (:data:`TEST_POOL_OFFSETS_M`); episode seeds 0-9. Its groups are the
+kinds of variant (``<name>~mirrored``, ``~shifted``, ``~perturbed``, ``~current``,
+``~pool``; a mirrored shift counts as mirrored).
 
 **Tuning** (:func:`tune`) is a coordinate search with a fixed budget: for each parameter
 in :data:`SEARCH_SPACE` in turn, every candidate value is evaluated with the others held
@@ -55,7 +59,8 @@ from eval.atomic import atomic_write
 from eval.rollout import run_mixed
 from eval.suites import DEV_EPISODE_SEED, DEV_LAYOUT_SEEDS, DEV_SUITE, available_suites, load_suite
 from sur_gym.scenarios import SHIPPED_SCENARIOS, Scenario, load_scenario
-from sur_gym.scenarios.variants import mirrored, perturbed, shifted
+from sur_gym.scenarios.schema import PoolBounds
+from sur_gym.scenarios.variants import mirrored, perturbed, resized_pool, shifted, with_current
 
 LEADERBOARD_SEEDS = frozenset(s for base in (0, 1000, 2000, 3000, 4000)
                               for s in range(base, base + 10))
@@ -63,6 +68,12 @@ TEST_PERTURB_SEEDS = range(100, 110)
 DEV_SHIFTS_M = (-0.3, -0.15, 0.15, 0.3)  # what the frozen defaults were tuned on
 TEST_SHIFTS_M = (-0.25, -0.2, -0.1, 0.1, 0.2, 0.25)  # none of them a dev shift
 TEST_MIRRORED_PERTURBATIONS = 5
+# other water and other pools (speed m/s, world direction deg; wall offsets m); the dev
+# set applies its values to the mirror image, the test set its own to the shipped layout
+DEV_CURRENTS = tuple((v, d) for v in (0.04, 0.08) for d in (45, 135, 225, 315))
+TEST_CURRENTS = tuple((v, d) for v in (0.05, 0.10) for d in (0, 90, 180, 270))
+DEV_POOL_OFFSETS_M = (-0.05, 0.15, 0.35)
+TEST_POOL_OFFSETS_M = (-0.1, 0.25, 0.5)
 LEVELS = ("easy", "medium", "hard")
 
 
@@ -89,12 +100,17 @@ def check_dev_episode(scenario: Any, seed: int) -> None:
 def paper_variants(scenario: Scenario, perturb_seeds: Iterable[int],
                    shifts_m: Sequence[float], mirror_plain: bool = True,
                    mirror_shifts: bool = False,
-                   mirrored_perturbations: int = 0) -> list[Scenario]:
+                   mirrored_perturbations: int = 0,
+                   currents: Sequence[tuple[float, float]] = (),
+                   pool_offsets_m: Sequence[float] = (),
+                   conditions_on: Scenario | None = None) -> list[Scenario]:
     """Variants of ``scenario`` that are valid scenarios (a shift that pushes an obstacle
     out of the pool is left out): its mirror image if ``mirror_plain``, its static
     obstacles shifted by each of ``shifts_m`` (each followed by its mirror image if
     ``mirror_shifts``), its perturbations with ``perturb_seeds``, then the mirror images of
-    the first ``mirrored_perturbations`` of them."""
+    the first ``mirrored_perturbations`` of them; then ``conditions_on`` (default
+    ``scenario``) with each of ``currents`` ((speed m/s, direction deg) pairs) and, in a
+    pool, with its walls moved by each of ``pool_offsets_m``."""
     out = [mirrored(scenario)] if mirror_plain else []
     if any(not ob.is_moving for ob in scenario.obstacles):
         for offset in shifts_m:
@@ -106,13 +122,23 @@ def paper_variants(scenario: Scenario, perturb_seeds: Iterable[int],
     if scenario.obstacles:
         perturbations = [perturbed(scenario, seed) for seed in perturb_seeds]
         out += perturbations + [mirrored(p) for p in perturbations[:mirrored_perturbations]]
+    base = scenario if conditions_on is None else conditions_on
+    out += [with_current(base, speed, direction) for speed, direction in currents]
+    if isinstance(base.bounds, PoolBounds):
+        for offset in pool_offsets_m:
+            try:
+                out.append(resized_pool(base, offset))
+            except ValueError:  # walls through the layout
+                continue
     return out
 
 
 def variant_kind(name: str) -> str:
-    """``mirrored``, ``shifted`` or ``perturbed``, from a variant's name (a mirrored shift
-    or perturbation is ``mirrored``)."""
-    for mark, kind in (("~mirror", "mirrored"), ("~shift", "shifted"),
+    """``current``, ``pool``, ``mirrored``, ``shifted`` or ``perturbed``, from a variant's
+    name (other water or another pool first; a mirrored shift or perturbation is
+    ``mirrored``)."""
+    for mark, kind in (("~current", "current"), ("~pool", "pool"),
+                       ("~mirror", "mirrored"), ("~shift", "shifted"),
                        ("~perturb", "perturbed")):
         if mark in name:
             return kind
@@ -121,10 +147,13 @@ def variant_kind(name: str) -> str:
 
 def dev_episodes(layouts_per_level: int = 200, perturbations: int = 10,
                  episodes_per_variant: int = 3,
-                 mirrored_variants: bool = False) -> list[tuple[Any, int, str]]:
+                 mirrored_variants: bool = False,
+                 conditions: bool = False) -> list[tuple[Any, int, str]]:
     """(scenario, episode seed, group) triples of the dev set (see the module docstring);
     the first ``layouts_per_level`` layout seeds of each level. ``mirrored_variants``
-    adds the mirror images of the dev shifts and perturbations (the wide dev set)."""
+    adds the mirror images of the dev shifts and perturbations (the wide dev set),
+    ``conditions`` the mirror image in the dev currents and pools (groups
+    ``<name>~current``, ``<name>~pool``)."""
     out = []
     for level in LEVELS:
         for k, layout in enumerate(DEV_LAYOUT_SEEDS[:layouts_per_level]):
@@ -135,9 +164,14 @@ def dev_episodes(layouts_per_level: int = 200, perturbations: int = 10,
         for variant in paper_variants(
                 base, DEV_LAYOUT_SEEDS[:perturbations], DEV_SHIFTS_M,
                 mirror_shifts=mirrored_variants,
-                mirrored_perturbations=perturbations if mirrored_variants else 0):
+                mirrored_perturbations=perturbations if mirrored_variants else 0,
+                currents=DEV_CURRENTS if conditions else (),
+                pool_offsets_m=DEV_POOL_OFFSETS_M if conditions else (),
+                conditions_on=mirrored(base) if conditions else None):
+            kind = variant_kind(variant.name)
+            group = f"{name}~{kind if kind in ('current', 'pool') else 'variants'}"
             for k in range(episodes_per_variant):
-                out.append((variant, DEV_EPISODE_SEED + k, f"{name}~variants"))
+                out.append((variant, DEV_EPISODE_SEED + k, group))
     for scenario, seed, _ in out:
         check_dev_episode(scenario, seed)
     return out
@@ -152,7 +186,9 @@ def test_episodes(episodes: int = 10) -> list[tuple[Any, int, str]]:
         out += [(name, k, name) for k in range(episodes)]
         for variant in paper_variants(load_scenario(name), TEST_PERTURB_SEEDS, TEST_SHIFTS_M,
                                       mirror_plain=False, mirror_shifts=True,
-                                      mirrored_perturbations=TEST_MIRRORED_PERTURBATIONS):
+                                      mirrored_perturbations=TEST_MIRRORED_PERTURBATIONS,
+                                      currents=TEST_CURRENTS,
+                                      pool_offsets_m=TEST_POOL_OFFSETS_M):
             group = f"{name}~{variant_kind(variant.name)}"
             out += [(variant, k, group) for k in range(episodes)]
     return out
@@ -310,6 +346,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=3, help="episodes per variant")
     ap.add_argument("--mirrored", action="store_true",
                     help="dev/tune: add the mirror images of the dev shifts and perturbations")
+    ap.add_argument("--conditions", action="store_true",
+                    help="dev/tune: add the mirror image in the dev currents and pools")
     ap.add_argument("--budget", type=int, default=40, help="evaluations (tune)")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                     help="override a config field (dotted path, Python literal), dev/test")
@@ -339,7 +377,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         res = evaluate(make, test_episodes(args.episodes))
         _print_groups(res)
     else:
-        eps = dev_episodes(args.layouts, args.perturbations, args.episodes, args.mirrored)
+        eps = dev_episodes(args.layouts, args.perturbations, args.episodes, args.mirrored,
+                           args.conditions)
         if args.command == "dev":
             res = evaluate(make, eps)
             _print_groups(res)

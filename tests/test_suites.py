@@ -21,7 +21,7 @@ from eval.suites import (
 )
 from sur_gym.ideal import ideal_path, min_max_error_m
 from sur_gym.parameters import HULL_RADIUS_M
-from sur_gym.scenarios import TABLE3_VARIANTS, load_scenario
+from sur_gym.scenarios import SHIPPED_SCENARIOS, TABLE3_VARIANTS, load_scenario
 
 LAYOUT_FIELDS_IGNORED = ("name", "description", "paper_ref")
 
@@ -142,13 +142,16 @@ def test_no_held_out_variant_has_the_geometry_of_a_dev_variant():
     from eval.tune_baselines import TEST_PERTURB_SEEDS, dev_episodes, test_episodes
 
     dev = {geometry(s): s.name
-           for s, _, _ in dev_episodes(layouts_per_level=0, mirrored_variants=True)
+           for s, _, _ in dev_episodes(layouts_per_level=0, mirrored_variants=True,
+                                       conditions=True)
            if not isinstance(s, str)}
     test = [(load_scenario(s) if isinstance(s, str) else s, g)  # str: a shipped scenario
             for s, _, g in test_episodes(1)]
     groups = {g for _, g in test}
     for name in ("table3", "case2_static", "case3_moving", "pool_obstacles"):
         assert {f"{name}~mirrored", f"{name}~shifted", f"{name}~perturbed"} <= groups
+    assert {f"{name}~current" for name in SHIPPED_SCENARIOS} <= groups  # other water
+    assert {"table3~pool", "pool_tracking~pool", "pool_obstacles~pool"} <= groups
     for scenario, _ in test:
         assert geometry(scenario) not in dev, (scenario.name, dev.get(geometry(scenario)))
     # the perturbation seeds differ, so do the draws at any --perturbations

@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from sur_gym.scenarios import SHIPPED_SCENARIOS, ScenarioError, load_scenario
-from sur_gym.scenarios.variants import mirror_plane, mirrored, perturbed, shifted
+from sur_gym.scenarios.variants import (
+    mirror_plane,
+    mirrored,
+    perturbed,
+    resized_pool,
+    shifted,
+    with_current,
+)
 
 TOL_M = 1e-8
 
@@ -116,3 +123,44 @@ def test_perturbed_is_valid_bounded_and_deterministic():
         if orig.is_moving:  # start and end move together
             np.testing.assert_allclose(np.asarray(new.motion.to_m) - orig.motion.to_m, move,
                                        atol=1e-9)
+
+
+def _layout(scenario) -> dict:
+    data = scenario.to_dict()
+    return {k: data[k] for k in ("robots", "obstacles")}
+
+
+def test_with_current_sets_the_mean_water_velocity_and_nothing_else():
+    from sur_gym.currents import D_MEAN_DIRECTION, D_MEAN_SPEED, disturbance_parameters
+
+    base = load_scenario("case1_tracking")  # has a 0.03 m/s current with fluctuations
+    v = with_current(base, 0.1, 180)
+    par = disturbance_parameters(v.disturbance)
+    water = par[D_MEAN_SPEED] * np.array([math.cos(par[D_MEAN_DIRECTION]),
+                                          math.sin(par[D_MEAN_DIRECTION])])
+    np.testing.assert_allclose(water, [-0.1, 0.0], atol=1e-9)  # towards -x
+    assert v.disturbance.current.speed_std_mps == base.disturbance.current.speed_std_mps
+    assert v.disturbance.force_noise == base.disturbance.force_noise
+    assert _layout(v) == _layout(base) and v.bounds == base.bounds
+    assert v.name == "case1_tracking~current0.10@180"
+    # in a pool mirrored across its y mid-plane, a current towards +y flows towards -y
+    m = mirrored(with_current(load_scenario("table3"), 0.05, 90))
+    assert m.disturbance.current.direction_rad == pytest.approx(-math.pi / 2)
+    with pytest.raises(ScenarioError, match="current"):
+        with_current(base, 5.0, 0)  # beyond the schema's strongest current
+
+
+def test_resized_pool_moves_the_four_walls_and_keeps_the_layout():
+    base = load_scenario("table3")
+    for offset in (-0.1, 0.25):
+        v = resized_pool(base, offset)
+        np.testing.assert_allclose(np.subtract(base.bounds.min_m, v.bounds.min_m),
+                                   [offset, offset, 0.0], atol=1e-9)
+        np.testing.assert_allclose(np.subtract(v.bounds.max_m, base.bounds.max_m),
+                                   [offset, offset, 0.0], atol=1e-9)
+        assert _layout(v) == _layout(base) and v.disturbance == base.disturbance
+    # the start's hull stands 0.25 m from two walls: 0.3 m in would cut them
+    with pytest.raises(ScenarioError, match="walls moved -0.3"):
+        resized_pool(base, -0.3)
+    with pytest.raises(ValueError, match="open water"):
+        resized_pool(load_scenario("case2_static"), 0.2)

@@ -48,8 +48,9 @@ class DistributionSpec(_Model):
     # share of resets drawing a perturbed (and half the time mirrored) variant of a paper
     # scenario instead of a procedural layout (train.distribution.paper_like)
     paper_fraction: float = Field(0.0, ge=0.0, lt=1.0)
-    # how far those variants' obstacles move across the path, at most (m; along: 0.3 m)
-    paper_across_m: float = Field(0.15, ge=0.0, le=0.5)
+    # how far those variants' obstacles move across the path, at most (m; along: 0.3 m;
+    # None: perturbed's 0.15 m)
+    paper_across_m: float | None = Field(None, ge=0.0, le=0.5)
 
 
 class CurriculumStage(_Model):

@@ -94,18 +94,19 @@ def clear(scenario: Scenario) -> Scenario:
     return Scenario.model_validate(d)
 
 
-def paper_like(rng: np.random.Generator, across_m: float = 0.15) -> Scenario:
+def paper_like(rng: np.random.Generator, across_m: float | None = None) -> Scenario:
     """A training layout like one of the paper's six scenarios (drawn uniformly): its
     obstacles moved by :func:`sur_gym.scenarios.variants.perturbed` (up to 0.3 m along and
-    ``across_m`` across the path) with a seed from :data:`PAPER_PERTURB_SEEDS`, and with
-    probability 1/2 mirrored. Why: the procedural levels never show the paper's long
-    straight legs at 1 m depth (the target 13 m away at the start, beyond the generator's
-    range) nor its shallow pools, and a policy trained only on them meets those
-    observations first at evaluation. The shipped scenarios themselves and the held-out
-    report's variants are never drawn."""
+    ``across_m``, default 0.15 m, across the path) with a seed from
+    :data:`PAPER_PERTURB_SEEDS`, and with probability 1/2 mirrored. Why: the procedural
+    levels never show the paper's long straight legs at 1 m depth (the target 13 m away
+    at the start, beyond the generator's range) nor its shallow pools, and a policy
+    trained only on them meets those observations first at evaluation. The shipped
+    scenarios themselves and the held-out report's variants are never drawn."""
     base = load_scenario(SHIPPED_SCENARIOS[int(rng.integers(len(SHIPPED_SCENARIOS)))])
     seed = int(rng.integers(*PAPER_PERTURB_SEEDS))
-    layout = perturbed(base, seed, across_m=across_m) if base.obstacles else base
+    spread = {} if across_m is None else {"across_m": across_m}
+    layout = perturbed(base, seed, **spread) if base.obstacles else base
     mirror = rng.uniform() < 0.5
     if mirror:
         layout = mirrored(layout)
@@ -120,12 +121,12 @@ class LayoutPool(ScenarioSource):
     fraction ``tight_fraction`` passed through :func:`tighten` and a fraction
     ``clear_fraction`` through :func:`clear`. With ``paper_fraction`` > 0 that share of the
     resets draws from a further pool of ``pool_size`` :func:`paper_like` layouts, their
-    obstacles moved up to ``paper_across_m`` across the path."""
+    obstacles moved up to ``paper_across_m`` (default 0.15 m) across the path."""
 
     def __init__(self, levels: dict[str, float], pool_size: int, seed: int,
                  tight_fraction: float = 0.0, one_way_fraction: float = 0.0,
                  clear_fraction: float = 0.0, paper_fraction: float = 0.0,
-                 paper_across_m: float = 0.15):
+                 paper_across_m: float | None = None):
         if not 0.0 <= paper_fraction < 1.0:
             raise ValueError(f"paper_fraction must be in [0, 1), got {paper_fraction}")
         names = sorted(levels)

@@ -15,10 +15,15 @@ succeeds when the obstacles stand a little to one side of where they stood.
 - :func:`perturbed` draws a new paper-like layout from a seed: each static obstacle is
   moved along and across the path, each mover's start and end together, by bounded
   uniform offsets; a draw that the schema rejects is drawn again (up to ``tries``).
+- :func:`with_current` sets the mean current (speed and world direction), keeping its
+  fluctuations: the same layout in other water.
+- :func:`resized_pool` moves a pool's four walls out (or in) by the same distance: the
+  same layout in another pool.
 
 The variant's name says what was done (``table3~mirror-y``, ``table3~shift+0.10``,
-``table3~perturb@5``). An invalid result (an obstacle pushed out of the pool or onto a
-start) raises :class:`~sur_gym.scenarios.errors.ScenarioError` naming the problem.
+``table3~perturb@5``, ``table3~current0.10@90``, ``table3~pool+0.20``). An invalid
+result (an obstacle pushed out of the pool or onto a start) raises
+:class:`~sur_gym.scenarios.errors.ScenarioError` naming the problem.
 A circling mover cannot be mirrored: its orbit would turn clockwise, which the schema
 (counter-clockwise circles) cannot express; :func:`mirrored` says so.
 """
@@ -179,3 +184,29 @@ def perturbed(scenario: Scenario, seed: int, along_m: float = 0.3, across_m: flo
             last = exc
     raise ScenarioError(f"no valid perturbation of '{scenario.name}' in {tries} draws "
                         f"(seed {seed}); the last: {last}")
+
+
+def with_current(scenario: Scenario, speed_mps: float, direction_deg: float) -> Scenario:
+    """``scenario`` with a mean current of ``speed_mps`` towards the world direction
+    ``direction_deg`` (0: +x, 90: +y); its fluctuations (std, correlation time) stay."""
+    data = scenario.to_dict()
+    data["name"] = f"{scenario.name}~current{speed_mps:.2f}@{direction_deg:g}"
+    current = data.setdefault("disturbance", {}).setdefault("current", {})
+    current["speed_mps"] = float(speed_mps)
+    current["direction_rad"] = round(math.radians(direction_deg), _DIGITS)
+    return _validated(data, f"'{scenario.name}' with a {speed_mps:g} m/s current")
+
+
+def resized_pool(scenario: Scenario, wall_offset_m: float) -> Scenario:
+    """``scenario`` in a pool whose four walls stand ``wall_offset_m`` further out (-: in);
+    the floor, the surface, the paths and the obstacles stay. Open water raises
+    ``ValueError``; a pool too small for the layout raises ScenarioError."""
+    if not isinstance(scenario.bounds, PoolBounds):
+        raise ValueError(f"'{scenario.name}' is in open water: no pool to resize")
+    data = scenario.to_dict()
+    data["name"] = f"{scenario.name}~pool{wall_offset_m:+.2f}"
+    bounds = data["bounds"]
+    for k in (0, 1):
+        bounds["min_m"][k] = round(bounds["min_m"][k] - wall_offset_m, _DIGITS)
+        bounds["max_m"][k] = round(bounds["max_m"][k] + wall_offset_m, _DIGITS)
+    return _validated(data, f"'{scenario.name}' with its walls moved {wall_offset_m:+g} m")
