@@ -7,6 +7,8 @@ also the dev set's variants of the paper scenarios (``eval.tune_baselines``: the
 image, the dev shifts and K dev perturbations, each with its mirror image), two episodes
 each (seeds 90000, 90001); their figure is the mean of the variants' success rates, then
 the same over the mirror images and over the others (a side preference shows there).
+With ``--conditions`` also the dev set's mirror images in other water and other pools
+(``eval.tune_baselines``: currents, pools), reported apart.
 """
 
 from __future__ import annotations
@@ -29,8 +31,11 @@ def main() -> None:
     ap.add_argument("--levels", default="medium,hard")
     ap.add_argument("--paper", type=int, default=0, metavar="K",
                     help="add the paper variants with K dev perturbations")
+    ap.add_argument("--conditions", action="store_true",
+                    help="add the paper scenarios' mirror images in the dev currents and pools")
     args = ap.parse_args()
     paper = _paper_variants(args.paper) if args.paper else []
+    conditions = _condition_variants() if args.conditions else []
     for name in args.policies:
         policy = load_policy(name, trust=True)
         start = time.perf_counter()
@@ -53,6 +58,11 @@ def main() -> None:
             cells.append(f"paper variants {np.mean(rates):.2f} ({len(rates)} variants; "
                          f"mirror images {np.mean(mirror):.2f}, the others "
                          f"{np.mean(plain):.2f})")
+        if conditions:
+            rows = run_mixed(policy, conditions, max_batch=128, keep_trajectory=lambda k: False)
+            for kind in ("current", "pool"):
+                ok = [r["metrics"]["success"] for r in rows if f"~{kind}" in r["scenario"]]
+                cells.append(f"{kind} {np.mean(ok):.2f} ({len(ok)} episodes)")
         print(f"{name}: " + ", ".join(cells) + f" [{time.perf_counter() - start:.0f} s]",
               flush=True)
 
@@ -64,6 +74,15 @@ def _paper_variants(perturbations: int) -> list[tuple[object, int]]:
 
     return [(variant, seed) for variant, seed, _ in
             dev_episodes(0, perturbations, 2, mirrored_variants=True)]
+
+
+def _condition_variants() -> list[tuple[object, int]]:
+    """The dev set's currents and pools (on the paper scenarios' mirror images), two
+    episodes each."""
+    from eval.tune_baselines import dev_episodes
+
+    return [(variant, seed) for variant, seed, group in dev_episodes(0, 0, 2, conditions=True)
+            if group.endswith(("~current", "~pool"))]
 
 
 if __name__ == "__main__":

@@ -739,3 +739,19 @@ def test_the_training_benchmark_times_the_shipped_ppo_configuration():
     assert not plain.mirror and plain.n_envs == card["hyperparams"]["n_envs"]
     assert ({k: plain.hyperparams[k] for k in batches}
             == {k: card["hyperparams"]["hyperparams"][k] for k in batches})
+
+
+def test_paper_like_layouts_in_random_currents_when_configured():
+    """``paper_current_mps``: half the paper-like layouts get a mean current of at most
+    that speed, towards any direction; the rest keep their own."""
+    from train.distribution import LayoutPool
+
+    wet = LayoutPool({"easy": 1.0}, 120, seed=7, paper_fraction=0.5, paper_current_mps=0.1)
+    changed = [s for s in wet.paper_pool if "~current" in s.name]
+    assert 40 <= len(changed) <= 80  # binomial(120, 0.5)
+    speeds = np.array([s.disturbance.current.speed_mps for s in changed])
+    directions = np.array([s.disturbance.current.direction_rad for s in changed])
+    assert speeds.max() <= 0.1 and speeds.min() < 0.03 and speeds.max() > 0.07
+    assert directions.min() < -2.0 and directions.max() > 2.0
+    kept = [s for s in wet.paper_pool if "~current" not in s.name]
+    assert all(s.disturbance.current.speed_mps in (0.0, 0.03) for s in kept)  # their own

@@ -51,6 +51,9 @@ class DistributionSpec(_Model):
     # how far those variants' obstacles move across the path, at most (m; along: 0.3 m;
     # None: perturbed's 0.15 m)
     paper_across_m: float | None = Field(None, ge=0.0, le=0.5)
+    # half of those variants in a random mean current of up to this speed (m/s; None: the
+    # scenario's own current always)
+    paper_current_mps: float | None = Field(None, gt=0.0, le=0.3)
 
 
 class CurriculumStage(_Model):

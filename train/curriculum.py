@@ -94,7 +94,8 @@ def training_source(cfg, seed: int) -> LayoutPool | Curriculum:
     so that a stage's levels share their layouts with earlier stages')."""
     stages = cfg.stages()
     pools = [LayoutPool(d.levels, d.pool_size, seed, d.tight_fraction, d.one_way_fraction,
-                        d.clear_fraction, d.paper_fraction, d.paper_across_m)
+                        d.clear_fraction, d.paper_fraction, d.paper_across_m,
+                        d.paper_current_mps)
              for _, d, _ in stages]
     if len(pools) == 1:
         return pools[0]

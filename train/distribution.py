@@ -21,7 +21,7 @@ from sur_gym.scenarios import (
     generate_procedural,
     load_scenario,
 )
-from sur_gym.scenarios.variants import mirrored, perturbed
+from sur_gym.scenarios.variants import mirrored, perturbed, with_current
 
 #: perturbation seeds of the training pool's paper-like layouts are drawn from here: above
 #: the held-out report's (``eval.tune_baselines.TEST_PERTURB_SEEDS``, 100-109) and the dev
@@ -94,7 +94,8 @@ def clear(scenario: Scenario) -> Scenario:
     return Scenario.model_validate(d)
 
 
-def paper_like(rng: np.random.Generator, across_m: float | None = None) -> Scenario:
+def paper_like(rng: np.random.Generator, across_m: float | None = None,
+               current_mps: float | None = None) -> Scenario:
     """A training layout like one of the paper's six scenarios (drawn uniformly): its
     obstacles moved by :func:`sur_gym.scenarios.variants.perturbed` (up to 0.3 m along and
     ``across_m``, default 0.15 m, across the path) with a seed from
@@ -102,7 +103,9 @@ def paper_like(rng: np.random.Generator, across_m: float | None = None) -> Scena
     levels never show the paper's long straight legs at 1 m depth (the target 13 m away
     at the start, beyond the generator's range) nor its shallow pools, and a policy
     trained only on them meets those observations first at evaluation. The shipped
-    scenarios themselves and the held-out report's variants are never drawn."""
+    scenarios themselves and the held-out report's variants are never drawn. With
+    ``current_mps``, half the layouts get a mean current drawn uniformly up to that
+    speed, towards a uniform direction, instead of their own (:func:`with_current`)."""
     base = load_scenario(SHIPPED_SCENARIOS[int(rng.integers(len(SHIPPED_SCENARIOS)))])
     seed = int(rng.integers(*PAPER_PERTURB_SEEDS))
     spread = {} if across_m is None else {"across_m": across_m}
@@ -112,6 +115,9 @@ def paper_like(rng: np.random.Generator, across_m: float | None = None) -> Scena
         layout = mirrored(layout)
     if not base.obstacles and not mirror:  # a tracking scenario as shipped: mirror it
         layout = mirrored(layout)
+    if current_mps is not None and rng.uniform() < 0.5:  # no draw without: pools unchanged
+        speed, direction_deg = rng.uniform(0.0, current_mps), rng.uniform(-180.0, 180.0)
+        layout = with_current(layout, round(speed, 3), round(direction_deg, 1))
     return layout
 
 
@@ -121,12 +127,14 @@ class LayoutPool(ScenarioSource):
     fraction ``tight_fraction`` passed through :func:`tighten` and a fraction
     ``clear_fraction`` through :func:`clear`. With ``paper_fraction`` > 0 that share of the
     resets draws from a further pool of ``pool_size`` :func:`paper_like` layouts, their
-    obstacles moved up to ``paper_across_m`` (default 0.15 m) across the path."""
+    obstacles moved up to ``paper_across_m`` (default 0.15 m) across the path, half of them
+    in a current of up to ``paper_current_mps`` if given."""
 
     def __init__(self, levels: dict[str, float], pool_size: int, seed: int,
                  tight_fraction: float = 0.0, one_way_fraction: float = 0.0,
                  clear_fraction: float = 0.0, paper_fraction: float = 0.0,
-                 paper_across_m: float | None = None):
+                 paper_across_m: float | None = None,
+                 paper_current_mps: float | None = None):
         if not 0.0 <= paper_fraction < 1.0:
             raise ValueError(f"paper_fraction must be in [0, 1), got {paper_fraction}")
         names = sorted(levels)
@@ -153,7 +161,7 @@ class LayoutPool(ScenarioSource):
             self.pools.append(pool)
         self.paper_fraction = float(paper_fraction)
         paper_rng = np.random.default_rng([seed, 8726])  # the level pools stay as they were
-        self.paper_pool = [paper_like(paper_rng, paper_across_m)
+        self.paper_pool = [paper_like(paper_rng, paper_across_m, paper_current_mps)
                            for _ in range(pool_size if paper_fraction else 0)]
 
     def sample(self, rng: np.random.Generator) -> Scenario:
