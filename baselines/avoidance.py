@@ -92,6 +92,24 @@ def _tangent_deflection(course, rel, valid, r_a, r_s, band, iterations, d_left, 
                 d_right[i] = min(total, np.pi)
 
 
+def echo_turns(course: np.ndarray, rel: np.ndarray, valid: np.ndarray, group: np.ndarray,
+               block_idx: np.ndarray, r_a: float, r_s: float, reach_m: float,
+               vertical_band_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The turns to port and starboard (:func:`tangent_deflection`) that clear the points
+    within ``r_s`` and every point stored from the same echo as the blocking point
+    ``block_idx`` [n] (``group`` [n, K]: the echo each point came from), out to
+    ``reach_m``. Why: an echo is stored as an arc across the beam's cone; a robot off the
+    arc's centre (drifted by a cross current) brings one end of it inside ``r_s`` first,
+    and the turns from that end alone read as a clear smaller turn away from it, towards
+    the arc's other half, before the rest of the arc counts."""
+    rows = np.arange(rel.shape[0])
+    echo = group == group[rows, np.maximum(block_idx, 0)][:, None]
+    near = np.hypot(rel[..., 0], rel[..., 1]) < r_s
+    d_left, d_right, _ = tangent_deflection(course, rel, valid & (near | echo), r_a, reach_m,
+                                            vertical_band_m)
+    return d_left, d_right
+
+
 def closed_sides(rel: np.ndarray, valid: np.ndarray, near_idx: np.ndarray,
                  course: np.ndarray, own_width_m: float, passage_m: float, window_m: float,
                  vertical_band_m: float) -> np.ndarray:
@@ -128,6 +146,9 @@ class SideConfig:
     every choice comes from what the map and the path show."""
 
     tie_rad: float = 0.6  # deflections closer than this count as a tie (before a scan)
+    # a fresh choice compares the turns that clear the points within R_s and the whole arc
+    # of the blocking point's echo (:func:`echo_turns`); False: within R_s only
+    whole_echo: bool = False
     scanned_tie_rad: float = 0.3  # ... and after one (the scan has looked at both sides)
     switch_rad: float = 1.2  # switch the latched side if it needs this much more turn
     hold_s: float = 3.0  # keep the side this long after the last blocking point
@@ -211,14 +232,17 @@ class SideChooser:
 
     def choose(self, d_left: np.ndarray, d_right: np.ndarray, closed: np.ndarray,
                path_side: np.ndarray, away_side: np.ndarray, psi: np.ndarray,
-               may_scan: np.ndarray, wait: np.ndarray, far_echo: np.ndarray) -> np.ndarray:
+               may_scan: np.ndarray, wait: np.ndarray, far_echo: np.ndarray,
+               view: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """Side [n] in {-1, 0, +1} (+1 port): 0 = nothing blocks, no encounter is latched,
         or the robot is still looking round. ``closed`` [n, 2]: port, starboard closed
         (:func:`closed_sides`); ``path_side`` [n] in {-1, 0, +1}: rule 3's side (0: the
         path does not say); ``away_side``: rule 5's; ``psi``: the headings; ``may_scan``:
         robots that may start a scan now; ``wait``: robots that may not, but hold their
         heading anyway (looking at a new echo) and choose later; the others choose now;
-        ``far_echo``: the reading is an echo at ``open_echo_m`` or farther (room)."""
+        ``far_echo``: the reading is an echo at ``open_echo_m`` or farther (room);
+        ``view``: the turns to port and starboard a fresh choice compares
+        (``whole_echo``: :func:`echo_turns`; default ``d_left``, ``d_right``)."""
         cfg = self.cfg
         blocking = (d_left > 0) | (d_right > 0)
         # a sweep ends at its heading or on time; the scan ends after the starboard sweep
@@ -241,7 +265,8 @@ class SideChooser:
         closed = closed & self.scanned[:, None]
         no_room = self.scanned[:, None] & ~self.room
         cost = closed * np.pi + no_room * cfg.no_room_rad
-        diff = (d_right + cost[:, 1]) - (d_left + cost[:, 0])
+        view_left, view_right = (d_left, d_right) if view is None else view
+        diff = (view_right + cost[:, 1]) - (view_left + cost[:, 0])
         # a fresh choice, or a scan first
         undecided = blocking & (self.side == 0) & ~self.scanning
         tie = np.where(self.scanned, cfg.scanned_tie_rad, cfg.tie_rad)

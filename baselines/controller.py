@@ -43,6 +43,7 @@ from baselines.avoidance import (
     SideChooser,
     SideConfig,
     closed_sides,
+    echo_turns,
     nearest_point,
     tangent_deflection,
 )
@@ -324,6 +325,11 @@ class GuidedController(Policy):
         sc = self.sides.cfg
         closed = closed_sides(rel, valid & av.react, block_idx, course, sc.own_width_m,
                               2.0 * av.r_a_m, sc.gap_window_m, av.vertical_band_m)
+        view = None
+        if sc.whole_echo and rel.shape[1]:
+            view = echo_turns(course, rel, valid & av.react, self.memory.group, block_idx,
+                              av.r_a_m, av.r_s_m, self.geometry["max_range"] + av.r_a_m,
+                              av.vertical_band_m)
         # never scan in a mover's lane; a look ends first
         side = self.sides.choose(d_left, d_right, closed,
                                  self._path_side(near_rel, dec),
@@ -331,7 +337,8 @@ class GuidedController(Policy):
                                  dec.psi, (mode == CRUISE) & ~self.encounter.hurry,
                                  (mode == LOOK) | (mode == YIELD),
                                  (dec.ranges_m[:, 0] >= sc.open_echo_m)
-                                 & (dec.ranges_m[:, 0] < self.geometry["max_range"] - 1e-3))
+                                 & (dec.ranges_m[:, 0] < self.geometry["max_range"] - 1e-3),
+                                 view)
         scanning = self.sides.scanning
         holding = (mode == YIELD) | (mode == LOOK) | scanning
         scan_psi = self.sides.scan_heading()

@@ -96,8 +96,10 @@ def sliding_acceleration(z1: np.ndarray, z1_dot: np.ndarray, ref_ddot: np.ndarra
 
 #: SMC-APF's side rules: a latched side is switched only when it needs 2 rad more turn
 #: than the other (tuned on the dev set, docs/baselines.md; the shared default 1.2 let the
-#: robot switch back and forth where the path passes a post on its narrow side)
-SIDES = SideConfig(switch_rad=2.0)
+#: robot switch back and forth where the path passes a post on its narrow side), and a
+#: fresh choice weighs the blocking echo's whole arc (chosen on the dev set's currents,
+#: twelfth session: a robot drifted off the arc's centre chose on its near end)
+SIDES = SideConfig(switch_rad=2.0, whole_echo=True)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -261,8 +263,8 @@ class SMCAPFPolicy(GuidedController):
 #: sonar map (the obstacle is what the current reading shows), no look round before
 #: choosing a side, no vertical probe-and-climb. docs/baselines.md lists what remains.
 PAPER_ONLY = SMCAPFConfig(avoidance=AvoidanceConfig(
-    memory=MemoryConfig(persistent=False), side=dataclasses.replace(SIDES, scan_rad=0.0),
-    vertical=None))
+    memory=MemoryConfig(persistent=False),
+    side=dataclasses.replace(SIDES, scan_rad=0.0, whole_echo=False), vertical=None))
 
 
 class SMCAPFPaperPolicy(SMCAPFPolicy):

@@ -10,6 +10,7 @@ from baselines.avoidance import (
     SideConfig,
     apf_repulsion,
     closed_sides,
+    echo_turns,
     tangent_deflection,
 )
 from baselines.common import sensor_geometry
@@ -96,6 +97,28 @@ def test_the_side_rules_read_the_blocking_point_not_a_nearer_wall_beside():
         [True, False]]
     # nothing in the way: none (the controllers fall back to the nearest point)
     assert tangent_deflection(np.array([np.pi]), rel, valid, 0.45, 1.1, 0.45)[2].tolist() == [-1]
+
+
+def test_a_side_is_chosen_on_the_whole_arc_of_an_echo_not_on_its_near_end():
+    """One echo's arc across the cone, 1.0-1.2 m away and symmetric about the course, seen
+    from a robot that has drifted to port of where it was stored: only its port end lies
+    within R_s = 1.1 m. Within R_s alone starboard reads as clearly the smaller turn;
+    with the whole arc it is a tie (the side rules then look round). A wall point of
+    another echo does not count."""
+    arc = [(1.2, -0.36), (1.17, -0.18), (1.13, 0.0), (1.11, 0.18), (1.0, 0.36)]
+    rel = np.array([[[x, y, 0.0] for x, y in arc] + [[1.3, -0.8, 0.0]]])
+    valid = np.ones((1, 6), dtype=bool)
+    group = np.array([[4, 4, 4, 4, 4, 9]])
+    course = np.array([0.0])
+    d_left, d_right, block = tangent_deflection(course, rel, valid, 0.45, 1.1, 0.45)
+    assert block.tolist() == [4]  # the port end
+    tie = SideConfig().tie_rad
+    assert d_left[0] - d_right[0] > tie  # the near end alone: "clearly" starboard
+    left, right = echo_turns(course, rel, valid, group, block, 0.45, 1.1, 4.0, 0.45)
+    assert abs(left[0] - right[0]) < tie
+    assert right[0] > d_right[0] + 0.3  # the arc's starboard half now counts
+    wall_too = tangent_deflection(course, rel, valid, 0.45, 4.0, 0.45)[1]
+    assert wall_too[0] > right[0]  # the wall point (group 9) is not part of the echo
 
 
 def test_apf_repulsion_is_eq_37_as_an_acceleration():

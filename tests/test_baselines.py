@@ -100,6 +100,21 @@ def test_the_baselines_pass_table3_and_its_mirror_image(name):
         [r["metrics"]["success"] for r in results]
 
 
+def test_smc_apf_passes_table3_on_its_open_side_in_a_cross_current():
+    """The mirror image of table3 in dev currents of 4 and 8 cm/s towards the near wall's
+    diagonal: drifted off the post's echo arc, SMC-APF chose the wall side on the arc's
+    near end and hit the wall in every episode before the side rule weighed the whole arc
+    (``SideConfig.whole_echo``)."""
+    from sur_gym.scenarios.variants import mirrored, with_current
+
+    base = mirrored(load_scenario("table3"))
+    results = [r for speed in (0.04, 0.08)
+               for r in run_episodes(baselines.make_policy("smc-apf"),
+                                     with_current(base, speed, 225), [90000, 90001])]
+    assert all(r["metrics"]["success"] for r in results), \
+        [r["metrics"]["success"] for r in results]
+
+
 def test_unknown_policy_name_lists_the_known_ones():
     with pytest.raises(ValueError, match="unknown policy 'lqr'") as err:
         baselines.make_policy("lqr")
