@@ -10,6 +10,7 @@ What each policy may know beyond the observation is stated in ``docs/baselines.m
 from __future__ import annotations
 
 import abc
+import dataclasses
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -83,3 +84,28 @@ def make_policy(name: str, **kwargs: Any) -> Policy:
         raise ValueError(f"unknown policy {name!r}; known policies: "
                        f"{', '.join(known_policies()) or '(none)'}") from None
     return factory(**kwargs)
+
+
+def replace_path(config: Any, path: str, value: Any) -> Any:
+    """``config`` (nested frozen dataclasses) with the field at dotted ``path`` set; an
+    unknown field is a ``ValueError`` naming it."""
+    head, _, rest = path.partition(".")
+    if not dataclasses.is_dataclass(config) or head not in {
+            f.name for f in dataclasses.fields(config)}:
+        raise ValueError(f"no config field {head!r} in {type(config).__name__}")
+    if not rest:
+        return dataclasses.replace(config, **{head: value})
+    return dataclasses.replace(config, **{head: replace_path(getattr(config, head), rest,
+                                                             value)})
+
+
+def make_configured(name: str, overrides: dict[str, Any] | None = None) -> Policy:
+    """The registered policy ``name`` with its default config changed at the dotted paths
+    of ``overrides`` (``{"avoidance.side.whole_echo": False}``)."""
+    policy = make_policy(name)
+    if not overrides:
+        return policy
+    config = policy.cfg
+    for path, value in overrides.items():
+        config = replace_path(config, path, value)
+    return make_policy(name, config=config)

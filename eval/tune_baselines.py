@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import dataclasses
 import functools
 import json
 import time
@@ -54,6 +53,7 @@ from typing import Any
 import numpy as np
 
 import baselines
+from baselines.base import replace_path
 from baselines.vertical import VerticalConfig
 from eval.atomic import atomic_write
 from eval.rollout import run_mixed
@@ -269,15 +269,6 @@ SEARCH_SPACE: dict[str, dict[str, tuple]] = {
         "cruise_speed_mps": (0.2, 0.24),
     },
 }
-
-
-def replace_path(config: Any, path: str, value: Any) -> Any:
-    """``config`` (nested frozen dataclasses) with the field at dotted ``path`` set."""
-    head, _, rest = path.partition(".")
-    if not rest:
-        return dataclasses.replace(config, **{head: value})
-    return dataclasses.replace(config, **{head: replace_path(getattr(config, head), rest,
-                                                             value)})
 
 
 def get_path(config: Any, path: str) -> Any:

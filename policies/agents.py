@@ -72,6 +72,8 @@ class ResidualCard(BaseModel):
     model_config = ConfigDict(extra="forbid")
     base: str
     scale: Annotated[float, Strict(), Field(gt=0, le=2)]
+    # the base controller's config as trained: dotted paths -> values (policies.residual)
+    config: dict[str, bool | int | float | str] | None = None
 
 
 class AgentCard(BaseModel):
@@ -109,8 +111,14 @@ class AgentCard(BaseModel):
             if self.hyperparams is not None and name in self.hyperparams:
                 trained = self.hyperparams[name]
                 claimed = self.setting(name)
-                if isinstance(claimed, ResidualCard):
-                    claimed = claimed.model_dump()
+                if isinstance(claimed, ResidualCard) and isinstance(trained, dict):
+                    # a pinned base config may be added after training (a later change of
+                    # the baseline's defaults), so a config the training did not name is
+                    # not a disagreement
+                    trained = {k: v for k, v in trained.items() if v is not None}
+                    claimed = claimed.model_dump(exclude_none=True)
+                    if "config" not in trained:
+                        claimed.pop("config", None)
                 if (trained if trained is not None else _CARD_INPUTS[name]) != claimed:
                     raise ValueError(f"{name}: the card says {claimed!r}, its training config "
                                      f"(hyperparams.{name}) {trained!r}")
@@ -218,7 +226,8 @@ class SB3Policy(Policy):
         self.residual = None
         if residual:
             try:
-                self.residual = ResidualBase(residual["base"], float(residual["scale"]))
+                self.residual = ResidualBase(residual["base"], float(residual["scale"]),
+                                             residual.get("config"))
             except (KeyError, TypeError, ValueError) as err:
                 raise AgentLoadError(f"{name}: bad residual setting {residual!r} ({err})") \
                     from None
@@ -388,7 +397,8 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
                      frame_stack=card.setting("frame_stack"),
                      action_repeat=card.setting("action_repeat"),
                      echo_memory=card.setting("echo_memory"),
-                     residual=residual.model_dump() if residual is not None else None,
+                     residual=(residual.model_dump(exclude_none=True) if residual is not None
+                               else None),
                      tie_break=card.setting("tie_break"))
 
 

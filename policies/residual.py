@@ -18,26 +18,33 @@ together, and reports name it as such (``ppo-residual``, ``sac-residual``).
 :class:`ResidualBase` runs the controller for a batch of robots (its memory follows each
 robot's episode); :class:`train.residual.ResidualWrapper` puts it in a training ``VecEnv``
 (below ``VecNormalize``, which then normalises the base action like any other input);
-:class:`policies.agents.SB3Policy` runs its own copy when acting.
+:class:`policies.agents.SB3Policy` runs its own copy when acting. A card's ``config``
+(dotted paths of the controller's config, ``{"avoidance.side.whole_echo": False}``) pins
+the controller as it was when the agent was trained, so that a later change of the
+baseline's defaults does not change a shipped agent.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 import baselines
+from baselines.base import make_configured
 
 ACTION_DIM = 3
 
 
-def load_base(name: str):
-    """The controller ``name`` as a residual base, or a ``ValueError`` saying why it cannot
-    be one: not a baseline, or a planner whose reset needs the map (the training env
-    passes observations only)."""
+def load_base(name: str, config: dict[str, Any] | None = None):
+    """The controller ``name`` as a residual base, its default config changed at the
+    dotted paths of ``config``, or a ``ValueError`` saying why it cannot be one: not a
+    baseline, an unknown config field, or a planner whose reset needs the map (the
+    training env passes observations only)."""
     if name not in baselines.known_policies():
         raise ValueError(f"residual.base must be a classical controller "
                          f"({', '.join(baselines.known_policies())}), got {name!r}")
-    policy = baselines.make_policy(name)
+    policy = make_configured(name, config)
     if policy.needs_scenarios:
         raise ValueError(f"residual.base {name!r} needs each robot's scenario at reset; "
                          "choose a controller that acts on the observation alone")
@@ -47,12 +54,13 @@ def load_base(name: str):
 class ResidualBase:
     """The controller under a residual agent, for a batch of robots."""
 
-    def __init__(self, base: str, scale: float):
+    def __init__(self, base: str, scale: float, config: dict[str, Any] | None = None):
         if not scale > 0:
             raise ValueError(f"residual scale must be > 0, got {scale}")
         self.name = str(base)
         self.scale = float(scale)
-        self.policy = load_base(self.name)
+        self.config = dict(config or {})
+        self.policy = load_base(self.name, self.config)
         self.obs_dim = self.policy.obs_dim
 
     def seen(self, obs: np.ndarray) -> np.ndarray:
@@ -72,4 +80,7 @@ class ResidualBase:
 
     def spec(self) -> dict:
         """What a card or ``agent_io.json`` records to rebuild this base."""
-        return {"base": self.name, "scale": self.scale}
+        spec: dict[str, Any] = {"base": self.name, "scale": self.scale}
+        if self.config:
+            spec["config"] = dict(self.config)
+        return spec

@@ -135,6 +135,7 @@ SUR-Obstacles-v1:
     ("residual: {base: ppo}", "residual.base must be a classical controller"),
     ("residual: {base: aco}", "'aco' needs each robot's scenario"),
     ("residual: {base: smc-apf, scale: 0}", "residual.scale"),
+    ("residual: {base: smc-apf, config: {avoidance.side.wide: true}}", "no config field 'wide'"),
 ])
 def test_residual_settings_that_cannot_work_are_refused_by_name(tmp_path, block, message):
     config = tmp_path / "ppo.yml"
@@ -163,3 +164,23 @@ def test_a_card_with_a_bad_residual_is_a_load_error(tmp_path):
                             net_arch=[8])
     with pytest.raises(AgentLoadError, match="bad residual setting"):
         SB3Policy(net, None, None, residual={"base": "nonsense", "scale": 0.5})
+
+
+def test_a_pinned_base_config_is_the_controller_the_agent_acts_with():
+    """``residual.config``: the base controller with its config changed at dotted paths
+    (a shipped agent keeps the controller it was trained with when a default changes)."""
+    from policies.agents import AgentLoadError
+
+    pinned = ResidualBase("smc-apf", 0.5, {"avoidance.side.whole_echo": False})
+    assert pinned.policy.cfg.avoidance.side.whole_echo is False
+    assert ResidualBase("smc-apf", 0.5).policy.cfg.avoidance.side.whole_echo is True
+    assert pinned.spec() == {"base": "smc-apf", "scale": 0.5,
+                             "config": {"avoidance.side.whole_echo": False}}
+    env = ResidualWrapper(SURVecEnv(1, scenario="table3"), "smc-apf", scale=0.5)
+    net = ActorCriticPolicy(env.observation_space, env.action_space, lambda _: 0.0,
+                            net_arch=[8])
+    agent = SB3Policy(net, None, None, residual=pinned.spec())
+    assert agent.residual.policy.cfg.avoidance.side.whole_echo is False
+    with pytest.raises(AgentLoadError, match="no config field 'whole'"):
+        SB3Policy(net, None, None,
+                  residual={"base": "smc-apf", "scale": 0.5, "config": {"avoidance.whole": 1}})

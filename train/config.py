@@ -106,6 +106,8 @@ class ResidualSpec(_Model):
     base: str = "smc-apf"
     # the correction's reach: the action is clip(base + scale * correction, -1, 1)
     scale: float = Field(0.5, gt=0.0, le=2.0)
+    # the controller's config changed at these dotted paths (None: its defaults)
+    config: dict[str, bool | int | float | str] | None = None
 
 
 class TrainConfig(_Model):
@@ -265,7 +267,7 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
     if cfg.residual is not None:
 
         try:
-            load_base(cfg.residual.base)
+            load_base(cfg.residual.base, cfg.residual.config)
         except ValueError as err:
             raise ConfigError(f"{path} [{env_id}]: {err}") from None
     return cfg

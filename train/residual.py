@@ -16,8 +16,8 @@ class ResidualWrapper(AppendedInputsWrapper):
     episode ends; the terminal observation carries the base action of the step before
     (the controller is not stepped on it)."""
 
-    def __init__(self, venv, base: str, scale: float):
-        self.base = ResidualBase(base, scale)
+    def __init__(self, venv, base: str, scale: float, config: dict | None = None):
+        self.base = ResidualBase(base, scale, config)
         super().__init__(venv, ACTION_DIM, self.base.reset, self.base.act, bound=1.0)
 
     def step_async(self, actions: np.ndarray) -> None:

@@ -106,7 +106,8 @@ def _with_inputs(venv, cfg, seed: int):
     if cfg.echo_memory > 0:
         venv = EchoMemoryWrapper(venv, cfg.echo_memory)
     if cfg.residual is not None:
-        venv = ResidualWrapper(venv, cfg.residual.base, cfg.residual.scale)
+        venv = ResidualWrapper(venv, cfg.residual.base, cfg.residual.scale,
+                               cfg.residual.config)
     return venv
 
 
@@ -264,7 +265,7 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
     source = training_source(cfg, seed)
     raw_env, eval_env = training_envs(cfg, n_envs, seed, env_id, source=source)
     # what an SB3 zip of this run needs to act like the run (read by load_agent_file)
-    residual = cfg.residual.model_dump() if cfg.residual is not None else None
+    residual = cfg.residual.model_dump(exclude_none=True) if cfg.residual is not None else None
     atomic_write(run_dir / "agent_io.json", json.dumps(
         {"algo": algo, "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
          "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror,
