@@ -1,0 +1,42 @@
+# ppo-coin-ent.yml (ppo-coin-e4.yml with ent_coef 0.005) trained for 24M steps instead of
+# 12M, the one difference (`n_timesteps: 24000000`): `sur-train --algo ppo --hyperparams
+# train/hyperparams/ppo-coin-ent24.yml`. Why: with the entropy bonus, seeds 0 and 1
+# resumed from 12M to 24M did not collapse as ppo-coin-e4.yml's did (docs/training.md,
+# twelfth session).
+common: &common
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, gamma: 0.995}
+
+SUR-Obstacles-v1:
+  <<: *common
+  curriculum:
+    - timesteps: 5000000
+      learning_rate: 3.0e-4
+      distribution:
+        levels: {easy: 0.7, medium: 0.3}
+        pool_size: 300
+        tight_fraction: 0.3
+        clear_fraction: 0.1
+        paper_fraction: 0.15
+    - learning_rate: 2.0e-4
+      distribution:
+        levels: {easy: 0.2, medium: 0.5, hard: 0.3}
+        pool_size: 300
+        tight_fraction: 0.5
+        clear_fraction: 0.05
+        paper_fraction: 0.25
+  mirror: true
+  tie_break: true
+  n_envs: 256
+  n_timesteps: 24000000  # the one difference from ppo-coin-ent.yml
+  hyperparams:
+    n_steps: 128
+    batch_size: 4096
+    n_epochs: 4
+    gamma: 0.995
+    gae_lambda: 0.95
+    learning_rate: 2.0e-4
+    clip_range: 0.2
+    ent_coef: 0.005
+    max_grad_norm: 0.5
+    policy_kwargs: {net_arch: {pi: [128, 128], vf: [128, 128]}, log_std_init: -0.5}
