@@ -357,7 +357,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         config = default_config(args.policy)
         for item in args.set:
             path, _, value = item.partition("=")
-            config = replace_path(config, path, ast.literal_eval(value))
+            try:
+                config = replace_path(config, path, ast.literal_eval(value))
+            except (ValueError, SyntaxError) as err:
+                ap.error(f"--set {item}: {err}")
 
         def make() -> Any:
             return baselines.make_policy(args.policy, config=config)

@@ -23,3 +23,10 @@ def test_an_agent_is_scored_on_the_dev_set_but_never_tuned(tmp_path, capsys):
     assert "is not a baseline" in capsys.readouterr().err
     with pytest.raises(PolicyError, match="unknown policy 'nope'"):
         main(["test", "--policy", "nope"])
+
+
+def test_a_config_override_naming_no_field_is_refused_by_name(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["dev", "--policy", "smc-apf", "--set", "avoidance.side.wholeecho=True"])
+    assert exc.value.code == 2
+    assert "no config field 'wholeecho' in SideConfig" in capsys.readouterr().err
