@@ -100,17 +100,12 @@ def check_dev_episode(scenario: Any, seed: int) -> None:
 def paper_variants(scenario: Scenario, perturb_seeds: Iterable[int],
                    shifts_m: Sequence[float], mirror_plain: bool = True,
                    mirror_shifts: bool = False,
-                   mirrored_perturbations: int = 0,
-                   currents: Sequence[tuple[float, float]] = (),
-                   pool_offsets_m: Sequence[float] = (),
-                   conditions_on: Scenario | None = None) -> list[Scenario]:
+                   mirrored_perturbations: int = 0) -> list[Scenario]:
     """Variants of ``scenario`` that are valid scenarios (a shift that pushes an obstacle
     out of the pool is left out): its mirror image if ``mirror_plain``, its static
     obstacles shifted by each of ``shifts_m`` (each followed by its mirror image if
     ``mirror_shifts``), its perturbations with ``perturb_seeds``, then the mirror images of
-    the first ``mirrored_perturbations`` of them; then ``conditions_on`` (default
-    ``scenario``) with each of ``currents`` ((speed m/s, direction deg) pairs) and, in a
-    pool, with its walls moved by each of ``pool_offsets_m``."""
+    the first ``mirrored_perturbations`` of them."""
     out = [mirrored(scenario)] if mirror_plain else []
     if any(not ob.is_moving for ob in scenario.obstacles):
         for offset in shifts_m:
@@ -122,12 +117,19 @@ def paper_variants(scenario: Scenario, perturb_seeds: Iterable[int],
     if scenario.obstacles:
         perturbations = [perturbed(scenario, seed) for seed in perturb_seeds]
         out += perturbations + [mirrored(p) for p in perturbations[:mirrored_perturbations]]
-    base = scenario if conditions_on is None else conditions_on
-    out += [with_current(base, speed, direction) for speed, direction in currents]
-    if isinstance(base.bounds, PoolBounds):
+    return out
+
+
+def condition_variants(scenario: Scenario, currents: Sequence[tuple[float, float]],
+                       pool_offsets_m: Sequence[float]) -> list[Scenario]:
+    """``scenario`` in other water, one variant per ``(speed m/s, direction deg)`` of
+    ``currents``, and, in a pool, in other pools, its walls moved by each of
+    ``pool_offsets_m`` (a move that puts a wall through the layout is left out)."""
+    out = [with_current(scenario, speed, direction) for speed, direction in currents]
+    if isinstance(scenario.bounds, PoolBounds):
         for offset in pool_offsets_m:
             try:
-                out.append(resized_pool(base, offset))
+                out.append(resized_pool(scenario, offset))
             except ValueError:  # walls through the layout
                 continue
     return out
@@ -161,13 +163,13 @@ def dev_episodes(layouts_per_level: int = 200, perturbations: int = 10,
                         f"procedural-{level}"))
     for name in SHIPPED_SCENARIOS:
         base = load_scenario(name)
-        for variant in paper_variants(
-                base, DEV_LAYOUT_SEEDS[:perturbations], DEV_SHIFTS_M,
-                mirror_shifts=mirrored_variants,
-                mirrored_perturbations=perturbations if mirrored_variants else 0,
-                currents=DEV_CURRENTS if conditions else (),
-                pool_offsets_m=DEV_POOL_OFFSETS_M if conditions else (),
-                conditions_on=mirrored(base) if conditions else None):
+        variants = paper_variants(
+            base, DEV_LAYOUT_SEEDS[:perturbations], DEV_SHIFTS_M,
+            mirror_shifts=mirrored_variants,
+            mirrored_perturbations=perturbations if mirrored_variants else 0)
+        if conditions:  # on the mirror image: the test set's are on the shipped layout
+            variants += condition_variants(mirrored(base), DEV_CURRENTS, DEV_POOL_OFFSETS_M)
+        for variant in variants:
             kind = variant_kind(variant.name)
             group = f"{name}~{kind if kind in ('current', 'pool') else 'variants'}"
             for k in range(episodes_per_variant):
@@ -184,11 +186,11 @@ def test_episodes(episodes: int = 10) -> list[tuple[Any, int, str]]:
     out = []
     for name in SHIPPED_SCENARIOS:
         out += [(name, k, name) for k in range(episodes)]
-        for variant in paper_variants(load_scenario(name), TEST_PERTURB_SEEDS, TEST_SHIFTS_M,
-                                      mirror_plain=False, mirror_shifts=True,
-                                      mirrored_perturbations=TEST_MIRRORED_PERTURBATIONS,
-                                      currents=TEST_CURRENTS,
-                                      pool_offsets_m=TEST_POOL_OFFSETS_M):
+        base = load_scenario(name)
+        variants = paper_variants(base, TEST_PERTURB_SEEDS, TEST_SHIFTS_M, mirror_plain=False,
+                                  mirror_shifts=True,
+                                  mirrored_perturbations=TEST_MIRRORED_PERTURBATIONS)
+        for variant in variants + condition_variants(base, TEST_CURRENTS, TEST_POOL_OFFSETS_M):
             group = f"{name}~{variant_kind(variant.name)}"
             out += [(variant, k, group) for k in range(episodes)]
     return out

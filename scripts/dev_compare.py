@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from eval.rollout import run_mixed
+from eval.tune_baselines import dev_episodes, variant_kind
 from policies import load_policy
 
 DEV_SEED = 90000
@@ -61,7 +62,8 @@ def main() -> None:
         if conditions:
             rows = run_mixed(policy, conditions, max_batch=128, keep_trajectory=lambda k: False)
             for kind in ("current", "pool"):
-                ok = [r["metrics"]["success"] for r in rows if f"~{kind}" in r["scenario"]]
+                ok = [r["metrics"]["success"] for r in rows
+                      if variant_kind(r["scenario"]) == kind]
                 cells.append(f"{kind} {np.mean(ok):.2f} ({len(ok)} episodes)")
         print(f"{name}: " + ", ".join(cells) + f" [{time.perf_counter() - start:.0f} s]",
               flush=True)
@@ -70,8 +72,6 @@ def main() -> None:
 def _paper_variants(perturbations: int) -> list[tuple[object, int]]:
     """The wide dev set's paper variants (``eval.tune_baselines.dev_episodes`` with the
     mirror images), two episodes each."""
-    from eval.tune_baselines import dev_episodes
-
     return [(variant, seed) for variant, seed, _ in
             dev_episodes(0, perturbations, 2, mirrored_variants=True)]
 
@@ -79,8 +79,6 @@ def _paper_variants(perturbations: int) -> list[tuple[object, int]]:
 def _condition_variants() -> list[tuple[object, int]]:
     """The dev set's currents and pools (on the paper scenarios' mirror images), two
     episodes each."""
-    from eval.tune_baselines import dev_episodes
-
     return [(variant, seed) for variant, seed, group in dev_episodes(0, 0, 2, conditions=True)
             if group.endswith(("~current", "~pool"))]
 

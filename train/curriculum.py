@@ -93,9 +93,9 @@ def training_source(cfg, seed: int) -> LayoutPool | Curriculum:
     :class:`Curriculum` of one pool per stage (every stage's pool seeded by the run's seed,
     so that a stage's levels share their layouts with earlier stages')."""
     stages = cfg.stages()
-    pools = [LayoutPool(d.levels, d.pool_size, seed, d.tight_fraction, d.one_way_fraction,
-                        d.clear_fraction, d.paper_fraction, d.paper_across_m,
-                        d.paper_current_mps)
+    # every other field of the distribution is a keyword of LayoutPool of the same name
+    pools = [LayoutPool(d.levels, d.pool_size, seed,
+                        **d.model_dump(exclude={"levels", "pool_size"}))
              for _, d, _ in stages]
     if len(pools) == 1:
         return pools[0]
