@@ -326,10 +326,14 @@ class GuidedController(Policy):
         closed = closed_sides(rel, valid & av.react, block_idx, course, sc.own_width_m,
                               2.0 * av.r_a_m, sc.gap_window_m, av.vertical_band_m)
         view = None
-        if sc.whole_echo and rel.shape[1]:
-            view = echo_turns(course, rel, valid & av.react, self.memory.group, block_idx,
-                              av.r_a_m, av.r_s_m, self.geometry["max_range"] + av.r_a_m,
-                              av.vertical_band_m)
+        # only a robot that something blocks and that has no side yet may choose afresh
+        fresh = ((d_left > 0) | (d_right > 0)) & (self.sides.side == 0)
+        if sc.whole_echo and rel.shape[1] and fresh.any():
+            view = (d_left.copy(), d_right.copy())
+            view[0][fresh], view[1][fresh] = echo_turns(
+                course[fresh], rel[fresh], (valid & av.react)[fresh], self.memory.group[fresh],
+                block_idx[fresh], av.r_a_m, av.r_s_m, self.geometry["max_range"] + av.r_a_m,
+                av.vertical_band_m)
         # never scan in a mover's lane; a look ends first
         side = self.sides.choose(d_left, d_right, closed,
                                  self._path_side(near_rel, dec),
