@@ -2,8 +2,8 @@
 
 As RL Zoo's ``ALGOS``: ``sur-train`` (``--algo``), agent loading (the card's ``algo``,
 an SB3 ``.zip``'s policy class), imitation and shipping all read :data:`ALGOS`, so a new
-algorithm (sb3-contrib's TQC or RecurrentPPO, say) is one :class:`Algorithm` entry here
-plus its ``train/hyperparams/<name>.yml``. Classes are named by import path and imported
+algorithm is one :class:`Algorithm` entry here plus its ``train/hyperparams/<name>.yml``
+(sb3-contrib's RecurrentPPO came so, as ``ppo_lstm``). Classes are named by import path and imported
 on first use: importing this module does not import torch.
 """
 
@@ -20,12 +20,16 @@ class Algorithm:
     model class and of the policy class its saved weights belong to (an exported agent is
     rebuilt from the latter); ``on_policy`` says whether it learns from rollouts (PPO) or
     from a replay buffer (SAC), which decides checkpointing of the buffer and how
-    demonstrations are fed to it."""
+    demonstrations are fed to it; ``recurrent`` that the policy carries a hidden state from
+    step to step (RecurrentPPO's LSTM: ``predict`` takes ``state`` and ``episode_start``),
+    so that options assuming a feed-forward policy are refused (:mod:`train.config`) and an
+    exported agent keeps a state per robot (:class:`policies.agents.SB3Policy`)."""
 
     name: str
     model: str
     policy: str
     on_policy: bool
+    recurrent: bool = False
 
     @staticmethod
     def _load(path: str) -> Any:
@@ -44,6 +48,10 @@ ALGOS: dict[str, Algorithm] = {a.name: a for a in (
               "stable_baselines3.common.policies:ActorCriticPolicy", on_policy=True),
     Algorithm("sac", "stable_baselines3:SAC", "stable_baselines3.sac.policies:SACPolicy",
               on_policy=False),
+    # RL Zoo's name for sb3-contrib's RecurrentPPO: PPO with an LSTM, a learned memory
+    Algorithm("ppo_lstm", "sb3_contrib:RecurrentPPO",
+              "sb3_contrib.common.recurrent.policies:RecurrentActorCriticPolicy",
+              on_policy=True, recurrent=True),
 )}
 
 
@@ -73,5 +81,10 @@ def algorithm_of_saved_policy(module: str) -> Algorithm:
 
 
 def algorithm_of_model(model) -> Algorithm:
-    """The entry of a live SB3 model (by its class name, as the registry names it)."""
-    return algorithm(type(model).__name__)
+    """The entry of a live SB3 model, by its class (RecurrentPPO is ``ppo_lstm``)."""
+    name = type(model).__name__
+    matches = [a for a in ALGOS.values() if a.model.partition(":")[2] == name]
+    if len(matches) != 1:
+        raise UnknownAlgorithm(f"no algorithm entry for a {name} model (known: "
+                               f"{sorted(ALGOS)})")
+    return matches[0]

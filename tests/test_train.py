@@ -304,7 +304,7 @@ def test_warm_start_copies_a_shipped_agent_and_refuses_another_network():
     model = PPO(cfg.policy, env, seed=0, device="cpu", **cfg.hyperparams)
     with pytest.raises(AgentLoadError, match="network does not match"):
         warm_start(model, env, "ppo-v3")  # mirror-equivariant: other buffers, other forward
-    with pytest.raises(AgentLoadError, match="inputs of size 29 cannot start a PPO with "
+    with pytest.raises(AgentLoadError, match="inputs of size 29 cannot start a ppo model with "
                                              "inputs of size 28"):
         warm_start(model, env, "ppo")  # ppo-v5 also sees its coin
     assert warm_start(model, env, "ppo-v2")["name"] == "ppo"

@@ -9,6 +9,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from policies.algos import ALGOS
 from policies.residual import load_base
 from sur_gym.registration import LATEST_ENV_ID
 from sur_gym.scenarios import ProceduralLevel, strict_yaml
@@ -219,6 +220,16 @@ def control_kwargs(cfg: TrainConfig) -> dict[str, Any]:
     return {"dt_s": cfg.action_repeat * BASE_DT_S, "substeps": cfg.action_repeat}
 
 
+#: options that assume a feed-forward policy, refused for a recurrent algorithm (ppo_lstm),
+#: and why; echo_memory, residual and action_repeat only add inputs or hold actions and work
+_FEED_FORWARD_ONLY = {
+    "mirror": "the mirror-equivariant network is a feed-forward PPO policy",
+    "tie_break": "the coin is an input of the mirror network",
+    "frame_stack": "the LSTM is the policy's memory; stacked frames are not supported beside it",
+    "pretrain": "DAgger fits the actor to single observations, without the LSTM's state",
+}
+
+
 def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID) -> TrainConfig:
     """The ``env_id`` block of ``path`` (default: the shipped file for ``algo``)."""
     path = Path(path) if path else HYPERPARAMS_DIR / f"{algo}.yml"
@@ -236,6 +247,13 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
         cfg = TrainConfig.model_validate(data[env_id])
     except ValidationError as err:
         raise ConfigError(f"{path} [{env_id}]: " + "; ".join(validation_lines(err))) from None
+    entry = ALGOS.get(str(algo).lower())
+    used = {"mirror": cfg.mirror, "tie_break": cfg.tie_break,
+            "frame_stack": cfg.frame_stack > 1, "pretrain": cfg.pretrain is not None}
+    refused = [f"{name} ({why})" for name, why in _FEED_FORWARD_ONLY.items() if used[name]]
+    if entry is not None and entry.recurrent and refused:
+        raise ConfigError(f"{path} [{env_id}]: {algo}'s policy is recurrent (an LSTM); it "
+                          f"cannot be used with {'; '.join(refused)}")
     if cfg.action_repeat > 1 and {"dt_s", "substeps"} & set(cfg.env_kwargs):
         raise ConfigError(f"{path} [{env_id}]: action_repeat sets the control period; do not "
                           "also give env_kwargs dt_s or substeps")

@@ -27,6 +27,7 @@ from policies.agents import (
     file_sha256,
     load_agent_dir,
 )
+from policies.algos import algorithm_of_model
 
 
 def export_agent(model, vec_normalize, out_dir: Path, card: dict[str, Any]) -> Path:
@@ -66,12 +67,12 @@ def _write_agent_files(model, vec_normalize, out_dir: Path, card: dict[str, Any]
              epsilon=np.array(vec_normalize.epsilon if vec_normalize is not None else 1e-8))
     full = {
         "schema": CARD_SCHEMA,
-        "algo": type(model).__name__.lower(),
+        "algo": algorithm_of_model(model).name,
         # the algorithm passes use_sde to its policy beside policy_kwargs; the policy
         # cannot be rebuilt (squash_output needs it) without it
         "policy_kwargs": _plain({**model.policy_kwargs,
                                  **({"use_sde": True} if getattr(model, "use_sde", False)
-                                    else {})}),
+                                    else {}), **_lstm_kwargs(model.policy)}),
         "obs_dim": int(np.prod(model.observation_space.shape)),
         "action_dim": int(np.prod(model.action_space.shape)),
         "sha256": {"policy.pt": file_sha256(out_dir / "policy.pt"),
@@ -79,6 +80,18 @@ def _write_agent_files(model, vec_normalize, out_dir: Path, card: dict[str, Any]
         **card,
     }
     (out_dir / "card.json").write_text(json.dumps(full, indent=2, default=str) + "\n")
+
+
+def _lstm_kwargs(policy) -> dict[str, Any]:
+    """A recurrent policy's LSTM as built, also where the defaults gave it, so that the
+    card says the agent has a memory and how large, and a later sb3-contrib with other
+    defaults rebuilds the same network; ``{}`` for a feed-forward policy."""
+    lstm = getattr(policy, "lstm_actor", None)
+    if lstm is None:
+        return {}
+    return {"lstm_hidden_size": int(lstm.hidden_size), "n_lstm_layers": int(lstm.num_layers),
+            "shared_lstm": bool(policy.shared_lstm),
+            "enable_critic_lstm": policy.lstm_critic is not None}
 
 
 def _plain(value: Any) -> Any:
@@ -113,9 +126,10 @@ def warm_start(model, vec_normalize, path: str | Path, count: float = 1e5) -> di
     source = load_agent_dir(folder)  # verifies the card and the checksums
     card = json.loads((folder / "card.json").read_text())
     obs_dim = int(np.prod(model.observation_space.shape))
-    if card.get("algo") != type(model).__name__.lower() or int(card["obs_dim"]) != obs_dim:
+    algo = algorithm_of_model(model).name
+    if card.get("algo") != algo or int(card["obs_dim"]) != obs_dim:
         raise AgentLoadError(f"{folder}: a {card.get('algo')} agent with inputs of size "
-                             f"{card['obs_dim']} cannot start a {type(model).__name__} with "
+                             f"{card['obs_dim']} cannot start a {algo} model with "
                              f"inputs of size {obs_dim}")
     # the same weights in a one-pass and a two-pass mirror network are other policies
     passes = [bool(getattr(p, "canonical", False)) for p in (source.sb3_policy, model.policy)]

@@ -44,6 +44,9 @@ def _actor_parameters(model) -> list:
     if hasattr(policy, "actor"):  # SAC
         return list(policy.actor.parameters())
     params = list(policy.mlp_extractor.policy_net.parameters())
+    lstm = getattr(policy, "lstm_actor", None)  # RecurrentPPO's actor LSTM (ppo_lstm)
+    if lstm is not None:
+        params += list(lstm.parameters())
     params += list(policy.action_net.parameters())
     log_std = getattr(policy, "log_std", None)  # a Parameter for PPO's Gaussian
     if log_std is not None and getattr(log_std, "requires_grad", None) is not None:

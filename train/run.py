@@ -22,6 +22,7 @@ import numpy as np
 
 from eval.atomic import atomic_write
 from eval.meta import git_commit_sha
+from policies.agents import read_card
 from policies.algos import algorithm
 from sur_gym.sb3 import SURVecEnv
 from train.checkpoints import (
@@ -42,7 +43,7 @@ from train.config import (
     load_config,
 )
 from train.curriculum import Curriculum, curriculum_callback, training_source
-from train.export import export_agent, warm_start
+from train.export import agent_folder, export_agent, warm_start
 from train.imitation import Dataset, FreezeActor, KeepImitating, pretrain
 from train.interrupt import StopOnRequest, StopRequests, interrupted_summary, run_stoppable
 from train.memory import EchoMemoryWrapper
@@ -197,6 +198,15 @@ def start_config(algo: str, hyperparams: str | None, env_id: str, init_from) -> 
     if init_from is not None and cfg.pretrain is not None:
         raise ConfigError(f"--init-from and the pretrain block of {hyperparams or algo} both "
                           "set the starting weights: choose one")
+    aliases = getattr(algorithm(algo).model_class(), "policy_aliases", {})
+    if cfg.policy not in aliases:  # e.g. MlpLstmPolicy for ppo: SB3's KeyError otherwise
+        raise ConfigError(f"{hyperparams or algo}: policy {cfg.policy!r} is not one of "
+                          f"{algo}'s: {sorted(aliases)}")
+    if init_from is not None:
+        source = read_card(agent_folder(init_from) / "card.json").algo
+        if source != algo:
+            raise ConfigError(f"--init-from {init_from}: a {source} agent cannot start a "
+                              f"{algo} run")
     return cfg
 
 
