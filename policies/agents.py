@@ -211,7 +211,14 @@ class SB3Policy(Policy):
 
     With ``tie_break`` (a mirror-equivariant network, :mod:`policies.mirror`) the network
     also sees a coin, +-1, for the robot's episode: :func:`policies.mirror.episode_coin`
-    of the first observation it acts on after ``reset``."""
+    of the first observation it acts on after ``reset``.
+
+    A recurrent policy (RecurrentPPO's LSTM, ``ppo_lstm``) keeps each robot's hidden and
+    cell state from one network pass to the next; ``reset`` marks the robots in its mask
+    as starting an episode, and their next pass gets ``episode_start`` true, which zeroes
+    their state first, as RecurrentPPO's rollouts and SB3's ``evaluate_policy`` do. With
+    ``action_repeat`` the state moves on only on the steps where an action is chosen (one
+    pass per training env step)."""
 
     def __init__(self, sb3_policy, obs_mean: np.ndarray | None, obs_var: np.ndarray | None,
                  clip_obs: float = 10.0, epsilon: float = 1e-8, name: str = "agent",
@@ -258,6 +265,11 @@ class SB3Policy(Policy):
                 f"{name}: the model expects observations of size {expected}, SUR-Obstacles-v0 "
                 f"with {n_beams} beam(s), {extra} memory, residual or coin inputs and a stack of "
                 f"{self.frame_stack} frame(s) gives {(self.obs_dim + extra) * self.frame_stack}")
+        # RecurrentPPO's policy: (layers, 1, hidden) per robot; None for a feed-forward one
+        self._lstm_shape = getattr(sb3_policy, "lstm_hidden_state_shape", None)
+        if self._lstm_shape is not None and self.frame_stack > 1:
+            raise AgentLoadError(f"{name}: a recurrent policy has its own memory: no "
+                                 f"frame_stack, got {frame_stack}")
         self._batch = -1  # robots the per-robot memory is sized for
         self._fit_batch(0)
 
@@ -281,6 +293,11 @@ class SB3Policy(Policy):
         self._held = np.zeros((n, 3))  # action_repeat: the held actions ...
         self._age = np.zeros(n, dtype=np.int64)  # ... and steps since each was chosen
         self._coin = np.zeros(n)  # tie_break: each robot's coin, 0 until its first act
+        if self._lstm_shape is not None:  # [layers, n, hidden], as predict takes them
+            layers, _, hidden = self._lstm_shape
+            self._lstm = (np.zeros((layers, n, hidden), dtype=np.float32),
+                          np.zeros((layers, n, hidden), dtype=np.float32))
+            self._start = np.ones(n, dtype=bool)  # episode_start of each robot's next pass
 
     def reset(self, obs, infos=None, scenarios=None, mask=None) -> None:
         obs = self.check_obs(obs)
@@ -289,6 +306,8 @@ class SB3Policy(Policy):
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         self._age[mask] = 0  # choose a new action on the next step
         self._coin[mask] = 0.0  # drawn from the first observation act() sees
+        if self._lstm_shape is not None:  # the next pass zeroes their LSTM state
+            self._start[mask] = True
         if self.memory is not None:  # act() folds the first observation in
             self.memory.reset(mask)
         if self.residual is not None:
@@ -334,15 +353,25 @@ class SB3Policy(Policy):
         if self.action_repeat > 1:
             choose = self._age % self.action_repeat == 0
             if choose.any():
-                self._held[choose] = self._predict(net_input[choose])
+                self._held[choose] = self._predict(net_input[choose], choose)
             self._age += 1
             return self._held.copy()
         if self.residual is not None:
             return self.residual.combine(base_action, self._predict(net_input))
         return self._predict(net_input)
 
-    def _predict(self, net_input: np.ndarray) -> np.ndarray:
-        actions, _ = self.sb3_policy.predict(net_input, deterministic=True)
+    def _predict(self, net_input: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """The network's actions for ``net_input``, the inputs of the robots ``rows`` (a
+        mask; default: all), whose LSTM states (if any) move on by this pass."""
+        if self._lstm_shape is None:
+            actions, _ = self.sb3_policy.predict(net_input, deterministic=True)
+        else:
+            rows = np.ones(self._batch, dtype=bool) if rows is None else rows
+            state = (self._lstm[0][:, rows], self._lstm[1][:, rows])
+            actions, (hidden, cell) = self.sb3_policy.predict(
+                net_input, state=state, episode_start=self._start[rows], deterministic=True)
+            self._lstm[0][:, rows], self._lstm[1][:, rows] = hidden, cell
+            self._start[rows] = False
         return np.clip(np.asarray(actions, dtype=np.float64).reshape(len(net_input), 3),
                        -1.0, 1.0)
 
