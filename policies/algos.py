@@ -3,8 +3,8 @@
 As RL Zoo's ``ALGOS``: ``sur-train`` (``--algo``), agent loading (the card's ``algo``,
 an SB3 ``.zip``'s policy class), imitation and shipping all read :data:`ALGOS`, so a new
 algorithm is one :class:`Algorithm` entry here plus its ``train/hyperparams/<name>.yml``
-(sb3-contrib's RecurrentPPO came so, as ``ppo_lstm``). Classes are named by import path and imported
-on first use: importing this module does not import torch.
+(sb3-contrib's RecurrentPPO came so, as ``ppo_lstm``). Classes are named by import path
+and imported on first use: importing this module does not import torch.
 """
 
 from __future__ import annotations

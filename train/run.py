@@ -199,7 +199,7 @@ def start_config(algo: str, hyperparams: str | None, env_id: str, init_from) -> 
         raise ConfigError(f"--init-from and the pretrain block of {hyperparams or algo} both "
                           "set the starting weights: choose one")
     aliases = getattr(algorithm(algo).model_class(), "policy_aliases", {})
-    if cfg.policy not in aliases:  # e.g. MlpLstmPolicy for ppo: SB3's KeyError otherwise
+    if cfg.policy not in aliases:  # e.g. MlpLstmPolicy for ppo: else SB3 refuses it mid-run
         raise ConfigError(f"{hyperparams or algo}: policy {cfg.policy!r} is not one of "
                           f"{algo}'s: {sorted(aliases)}")
     if init_from is not None:
