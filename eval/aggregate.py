@@ -1,9 +1,11 @@
 """Aggregates of episode metrics: over one scenario, and over a suite (two-stage bootstrap).
 
-Every metric of :data:`eval.metrics.METRIC_SPECS` except ``success`` gets a
-:class:`eval.results.MetricSummary` (mean, IQM, 95 % bootstrap intervals of both, n);
-``success`` gives the success rate and its interval (:meth:`eval.stats.Bootstrap.
-rate_interval`: Wilson within one scenario, scenario-resampled over several). Metrics
+Every metric of :data:`eval.metrics.METRIC_SPECS` except the rates
+(:data:`eval.metrics.RATE_METRICS`: ``success`` and ``on_path``) gets a
+:class:`eval.results.MetricSummary` (mean, IQM, 95 % bootstrap intervals of both, n); a
+rate gives ``<name>_rate`` and its interval ``<name>_ci95`` (:meth:`eval.stats.Bootstrap.
+rate_interval`: Wilson within one scenario, scenario-resampled over several), None for
+both where an episode lacks the flag (a file written before it existed). Metrics
 marked ``over="success"`` (the Table 3 metrics: length, time and maximum error) use only
 the successful episodes. Over several scenarios the intervals resample the scenarios,
 then the episodes within each (:class:`eval.stats.Bootstrap`); one draw of resamples
@@ -18,12 +20,13 @@ from typing import Any
 import numpy as np
 
 from eval import stats
-from eval.metrics import METRIC_SPECS
+from eval.metrics import METRIC_SPECS, RATE_METRICS
 from eval.results import Aggregate, MetricSummary
 
 
 def _value(episode: Any, name: str) -> float:
-    v = episode[name] if isinstance(episode, Mapping) else getattr(episode, name)
+    # absent: a metric added after the episode was written (eval.results.ADDED_METRICS)
+    v = episode.get(name) if isinstance(episode, Mapping) else getattr(episode, name, None)
     return np.nan if v is None else float(v)
 
 
@@ -64,15 +67,15 @@ def aggregate(episodes: Sequence[Any], n_resamples: int = stats.N_RESAMPLES) -> 
     groups = list(by_scenario(episodes).values())
     ordered = [e for g in groups for e in g]
     boot = stats.Bootstrap([len(g) for g in groups], n_resamples)
-    success = metric_values(ordered, "success")
     n = len(ordered)
-    fields: dict[str, Any] = {
-        "episodes": n,
-        "success_rate": float(success.mean()) if n else None,
-        "success_ci95": boot.rate_interval(success),
-    }
+    fields: dict[str, Any] = {"episodes": n}
+    for name in RATE_METRICS:
+        flags = metric_values(ordered, name)
+        known = bool(np.isfinite(flags).all())
+        fields[f"{name}_rate"] = float(flags.mean()) if n and known else None
+        fields[f"{name}_ci95"] = boot.rate_interval(flags) if known else None
     for name in METRIC_SPECS:
-        if name != "success":
+        if name not in RATE_METRICS:
             fields[name] = summarise(metric_values(ordered, name), boot)
     return Aggregate(**fields)
 

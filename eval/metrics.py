@@ -8,6 +8,15 @@ labelled, scaled and aggregated in reports is :data:`METRIC_SPECS`.
 
 Definitions (units in the names):
 - ``success``: the target was reached without a collision before the time limit.
+- ``on_path``: ``success``, and the robot stayed within :data:`ON_PATH_TOLERANCE_M`
+  (0.5 m) of the reference path wherever no obstacle was active, i.e. ``success and
+  max_tracking_error_m <= ON_PATH_TOLERANCE_M`` (``success`` alone where an obstacle was
+  active at every step). ``success`` does not ask whether the path was followed, and a
+  policy can exploit that: the shipped PPO agent swims straight to the target of
+  ``pool_tracking`` (a U-shaped 6.09 m path whose target lies 1.4 m from the start:
+  length 198 cm, maximum tracking error 70 cm, success 100 %) and wanders up to 3.4 m
+  off the obstacle-free path of ``case1_tracking``, while SMC-APF's maximum tracking
+  error there is 4 cm.
 - ``reached``: the target was reached (hull centre within the scenario's
   ``target_radius_m``, 0.15 m by default); a collision ends the episode first, so
   ``reached`` implies no collision in SUR-Obstacles-v0.
@@ -51,7 +60,14 @@ import numpy as np
 
 from sur_gym.ideal import IdealPath, ideal_path
 from sur_gym.path import distance_to_polyline
+from sur_gym.reward import PATH_ERROR_SCALE_M
 from sur_gym.scenarios import Scenario
+
+#: how far from the reference path (m), wherever no obstacle is active, an ``on_path``
+#: episode may go: the distance at which SUR-Obstacles-v1's reward already counts a robot
+#: as wholly off the path (its path-error rate saturates), about one hull diameter
+#: (0.54 m); one number for both, not a second one
+ON_PATH_TOLERANCE_M = PATH_ERROR_SCALE_M
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,6 +96,9 @@ class MetricSpec:
 METRIC_SPECS: dict[str, MetricSpec] = {s.name: s for s in (
     MetricSpec("success", bool, "Success", "", "higher",
                description="target reached without a collision before the time limit"),
+    MetricSpec("on_path", bool, "On path", "", "higher",
+               description=f"success, within {ON_PATH_TOLERANCE_M:g} m of the path "
+                           f"wherever no obstacle is active"),
     MetricSpec("reached", bool, "Reached", "", "higher",
                description="target reached (within target_radius_m)"),
     MetricSpec("collisions", int, "Collisions", "", "lower",
@@ -109,6 +128,9 @@ METRIC_SPECS: dict[str, MetricSpec] = {s.name: s for s in (
 )}
 
 METRIC_NAMES = tuple(METRIC_SPECS)
+#: the flags aggregated as a rate with its interval (``<name>_rate``, ``<name>_ci95``)
+#: instead of a :class:`eval.results.MetricSummary`
+RATE_METRICS = ("success", "on_path")
 
 
 @dataclasses.dataclass
@@ -186,14 +208,18 @@ def episode_metrics(traj: Trajectory) -> dict[str, float | bool | int]:
     steps = np.linalg.norm(np.diff(pos, axis=0), axis=1)
     final_distance = (float(np.linalg.norm(pos[-1] - traj.target_m))
                       if traj.target_m is not None else math.nan)
+    success = bool(traj.reached and not traj.collision)
+    tracking = float(err[free].max()) if free.any() else math.nan
     return {
-        "success": bool(traj.reached and not traj.collision),
+        "success": success,
+        # NaN (an obstacle active throughout): no obstacle-free step to hold to the path
+        "on_path": success and (math.isnan(tracking) or tracking <= ON_PATH_TOLERANCE_M),
         "reached": bool(traj.reached),
         "collisions": int(traj.collision),
         "path_length_m": float(steps.sum()),
         "time_s": float(traj.time_s[-1]),
         "max_error_m": float(err.max()),
-        "max_tracking_error_m": float(err[free].max()) if free.any() else math.nan,
+        "max_tracking_error_m": tracking,
         "rms_error_m": float(np.sqrt(np.mean(err**2))),
         "max_ideal_error_m": float(ideal_err.max()),
         "rms_ideal_error_m": float(np.sqrt(np.mean(ideal_err**2))),

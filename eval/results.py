@@ -12,6 +12,7 @@ Layout of a results file (see ``docs/evaluation.md`` for every field)::
      "scenarios": ["table3", ...],
      "episodes": [{"scenario": "table3", "seed": 0, "seed_group": 0, "success": true, ...}],
      "aggregate": {"episodes": 10, "success_rate": 0.9, "success_ci95": [0.6, 0.98],
+                   "on_path_rate": 0.8, "on_path_ci95": [0.49, 0.94],
                    "<metric>": {"mean": ..., "iqm": ..., "ci95": [lo, hi],
                                 "mean_ci95": [lo, hi], "n": 9}},
      "per_scenario": {"table3": {<aggregate>}},
@@ -42,7 +43,7 @@ from pydantic import (
 )
 
 from eval.atomic import atomic_write
-from eval.metrics import METRIC_SPECS
+from eval.metrics import METRIC_SPECS, RATE_METRICS
 from sur_gym.scenarios.errors import validation_lines
 
 SCHEMA = "sur-eval/1"
@@ -133,20 +134,37 @@ def _episode_type(name: str, kind: type) -> Any:
     return _in_range(*METRIC_RANGES.get(name, (None, None)))
 # metrics added to sur-eval/1 after its first files were written: optional (null when
 # absent), so that those files still validate
-ADDED_METRICS = ("max_ideal_error_m", "rms_ideal_error_m")
+ADDED_METRICS = ("max_ideal_error_m", "rms_ideal_error_m", "on_path")
 
 
 def _metric_field(name: str, annotation: Any) -> tuple[Any, Any]:
     return (annotation | None, None) if name in ADDED_METRICS else (annotation, ...)
 
+
+def aggregate_keys(name: str) -> tuple[str, ...]:
+    """The keys of metric ``name`` in an :data:`Aggregate`: ``<name>_rate`` and
+    ``<name>_ci95`` for a rate (:data:`eval.metrics.RATE_METRICS`), else ``name``."""
+    return (f"{name}_rate", f"{name}_ci95") if name in RATE_METRICS else (name,)
+
+
+def _aggregate_fields() -> dict[str, tuple[Any, Any]]:
+    fields = {}
+    for name in METRIC_SPECS:
+        if name in RATE_METRICS:
+            rate, ci = aggregate_keys(name)
+            fields[rate] = _metric_field(name, _in_range(0.0, 1.0))
+            fields[ci] = _metric_field(name, Interval)
+        else:
+            fields[name] = _metric_field(name, MetricSummary)
+    return fields
+
+
 Aggregate = create_model(
     "Aggregate", __base__=StrictModel,
-    __doc__="Aggregate over episodes: the success rate with its 95 % Wilson interval and "
-            "a MetricSummary per metric.",
+    __doc__="Aggregate over episodes: every rate (success, on path) with its 95 % interval "
+            "and a MetricSummary per other metric.",
     episodes=(Count, ...),
-    success_rate=(_in_range(0.0, 1.0), ...),
-    success_ci95=(Interval, ...),
-    **{name: _metric_field(name, MetricSummary) for name in METRIC_SPECS if name != "success"},
+    **_aggregate_fields(),
 )
 
 Episode = create_model(
@@ -238,10 +256,15 @@ class ResultsFile(StrictModel):
 
 def episode_problems(episodes: list[Any]) -> list[str]:
     """Episodes that contradict themselves: a success must have reached the target
-    without a collision."""
-    return [f"episodes[{k}]: success without reaching the target or with a collision"
-            for k, e in enumerate(episodes)
-            if e.success and not (e.reached and e.collisions == 0)]
+    without a collision, and an episode on the path must be a success."""
+    problems = []
+    for k, e in enumerate(episodes):
+        if e.success and not (e.reached and e.collisions == 0):
+            problems.append(f"episodes[{k}]: success without reaching the target or with a "
+                            f"collision")
+        if e.on_path and not e.success:
+            problems.append(f"episodes[{k}]: on_path without success")
+    return problems
 
 
 def _close(a: float | None, b: float | None, scale: float = 1.0) -> bool:
@@ -253,19 +276,22 @@ def _close(a: float | None, b: float | None, scale: float = 1.0) -> bool:
 
 def aggregate_problems(where: str, agg: Any, episodes: list[Any]) -> list[str]:
     """Where ``agg`` (an :data:`Aggregate`) is not the aggregate of ``episodes``: the
-    episode count, the success rate, and per metric the number of values and their mean
+    episode count, the rates, and per metric the number of values and their mean
     (the intervals are random resamples, not recomputed)."""
     problems = []
     n = len(episodes)
     if agg.episodes != n:
         problems.append(f"{where}.episodes: says {agg.episodes}, there are {n}")
+    for name in RATE_METRICS:
+        flags = [getattr(e, name) for e in episodes]
+        # None: no rate, in a file written before the metric existed
+        rate = (sum(map(bool, flags)) / n if n and None not in flags else None)
+        stated = getattr(agg, f"{name}_rate")
+        if not _close(stated, rate):
+            problems.append(f"{where}.{name}_rate: says {stated}, the episodes give {rate}")
     success = [bool(e.success) for e in episodes]
-    rate = sum(success) / n if n else None
-    if not _close(agg.success_rate, rate):
-        problems.append(f"{where}.success_rate: says {agg.success_rate}, the episodes give "
-                        f"{rate}")
     for name, spec in METRIC_SPECS.items():
-        summary = getattr(agg, name, None) if name != "success" else None
+        summary = None if name in RATE_METRICS else getattr(agg, name)
         if summary is None:
             continue
         values = [getattr(e, name) for e, ok in zip(episodes, success)

@@ -11,7 +11,13 @@ from test_eval_support import synthetic_trajectory
 
 from eval import stats
 from eval.aggregate import aggregate, metric_groups, per_scenario
-from eval.metrics import METRIC_NAMES, METRIC_SPECS, episode_metrics, error_series
+from eval.metrics import (
+    METRIC_NAMES,
+    METRIC_SPECS,
+    ON_PATH_TOLERANCE_M,
+    episode_metrics,
+    error_series,
+)
 
 LINE = [(0.0, 0.0, -1.0), (10.0, 0.0, -1.0)]
 
@@ -68,6 +74,69 @@ def test_tracking_error_counts_only_steps_without_an_active_obstacle():
     assert m["max_tracking_error_m"] == pytest.approx(0.03)
     everywhere = episode_metrics(synthetic_trajectory(pos, LINE, active=np.ones(11, bool)))
     assert math.isnan(everywhere["max_tracking_error_m"])
+
+
+# a U, like pool_tracking's: out 3 m, across 1.4 m, back; the target 1.4 m from the start
+U_PATH = [(0.0, 0.0, -1.0), (3.0, 0.0, -1.0), (3.0, 1.4, -1.0), (0.0, 1.4, -1.0)]
+
+
+def along(waypoints, n_per_leg=20, offset=(0.0, 0.0, 0.0)):
+    """Positions along a polyline (its corners included), shifted by ``offset``."""
+    w = np.asarray(waypoints, dtype=float)
+    s = np.linspace(0.0, 1.0, n_per_leg, endpoint=False)[:, None]
+    pts = [a + s * (b - a) for a, b in zip(w[:-1], w[1:])]
+    return np.vstack([*pts, w[-1:]]) + np.asarray(offset)
+
+
+def test_on_path_tells_a_shortcut_to_the_target_from_following_the_path():
+    assert ON_PATH_TOLERANCE_M == pytest.approx(0.5)  # sur_gym.reward.PATH_ERROR_SCALE_M
+    shortcut = along([U_PATH[0], U_PATH[-1]])  # straight up the open side of the U
+    m = episode_metrics(synthetic_trajectory(shortcut, U_PATH, reached=True))
+    assert m["max_tracking_error_m"] == pytest.approx(0.7)  # half way between the arms
+    assert m["success"] and not m["on_path"]
+    follow = along(U_PATH, offset=(0.0, 0.0, 0.1))
+    m = episode_metrics(synthetic_trajectory(follow, U_PATH, reached=True))
+    assert m["path_length_m"] > 7.0 and m["max_tracking_error_m"] == pytest.approx(0.1)
+    assert m["success"] and m["on_path"]
+
+
+@pytest.mark.parametrize("depth_m, on_path", [(0.45, True), (0.55, False)])
+def test_on_path_tolerance_is_the_boundary(depth_m, on_path):
+    pos = along(U_PATH, offset=(0.0, 0.0, depth_m))
+    m = episode_metrics(synthetic_trajectory(pos, U_PATH, reached=True))
+    assert m["max_tracking_error_m"] == pytest.approx(depth_m)
+    assert m["on_path"] is on_path
+
+
+def test_on_path_ignores_the_steps_near_an_obstacle():
+    pos = along(U_PATH)
+    pos[25:35, 0] += 1.0  # a swerve 1 m off the path while avoiding
+    active = np.zeros(len(pos), bool)
+    m = episode_metrics(synthetic_trajectory(pos, U_PATH, reached=True, active=active))
+    assert not m["on_path"]
+    active[25:35] = True
+    m = episode_metrics(synthetic_trajectory(pos, U_PATH, reached=True, active=active))
+    assert m["max_error_m"] == pytest.approx(1.0) and m["on_path"]
+
+
+def test_a_failure_is_never_on_the_path():
+    follow = along(U_PATH)
+    timed_out = episode_metrics(synthetic_trajectory(follow, U_PATH))
+    assert timed_out["max_tracking_error_m"] == pytest.approx(0.0, abs=1e-12)
+    assert not timed_out["success"] and not timed_out["on_path"]
+    crashed = episode_metrics(synthetic_trajectory(follow, U_PATH, reached=True,
+                                                   collision_at=len(follow) - 1))
+    assert crashed["reached"] and not crashed["success"] and not crashed["on_path"]
+
+
+def test_on_path_is_success_where_an_obstacle_was_active_throughout():
+    shortcut = along([U_PATH[0], U_PATH[-1]])
+    active = np.ones(len(shortcut), bool)
+    for reached in (True, False):
+        m = episode_metrics(synthetic_trajectory(shortcut, U_PATH, reached=reached,
+                                                 active=active))
+        assert math.isnan(m["max_tracking_error_m"])
+        assert m["on_path"] is m["success"] is reached
 
 
 def test_collisions_and_clearance():
@@ -276,6 +345,19 @@ def test_aggregate_known_values():
     assert scen["a"].success_rate == pytest.approx(0.75)
     assert scen["a"].success_ci95 == pytest.approx(stats.wilson_interval(3, 4))  # one scenario
     assert scen["b"].path_length_m.ci95 == (10.0, 10.0)
+
+
+def test_on_path_rate_is_aggregated_like_the_success_rate():
+    eps = [_episode("a", k, True, 1.0, on_path=k < 1) for k in range(4)]
+    eps += [_episode("b", k, True, 1.0, on_path=True) for k in range(3)]
+    agg = aggregate(eps)
+    assert agg.success_rate == 1.0 and agg.on_path_rate == pytest.approx(4 / 7)
+    w_lo, w_hi = stats.wilson_interval(4, 7)
+    assert agg.on_path_ci95[0] <= w_lo and agg.on_path_ci95[1] >= w_hi
+    scen = per_scenario(eps)
+    assert scen["a"].on_path_ci95 == pytest.approx(stats.wilson_interval(1, 4))
+    assert scen["b"].on_path_ci95 == pytest.approx(stats.wilson_interval(3, 3))
+    assert not hasattr(agg, "on_path")  # a rate, not a MetricSummary
 
 
 def test_aggregate_of_no_success_has_undefined_length():

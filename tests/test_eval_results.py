@@ -8,7 +8,14 @@ from test_eval_support import synthetic_results
 
 from eval.aggregate import aggregate, per_scenario
 from eval.atomic import atomic_open, atomic_write
-from eval.results import ADDED_METRICS, SCHEMA, ResultsError, read_results, write_results
+from eval.results import (
+    ADDED_METRICS,
+    SCHEMA,
+    ResultsError,
+    aggregate_keys,
+    read_results,
+    write_results,
+)
 
 
 @pytest.fixture(scope="module")
@@ -61,6 +68,9 @@ def _write(tmp_path, data, name="bad.json"):
     (lambda d: d["aggregate"].update(bogus=1), "aggregate.bogus: unknown key"),
     (lambda d: d["aggregate"]["time_s"].update(ci95=[1.0]), "aggregate.time_s.ci95"),
     (lambda d: d.pop("meta"), "meta: required field is missing"),
+    # the last episode of each scenario fails: it cannot have stayed on the path
+    (lambda d: d["episodes"][2].update(on_path=True), "episodes[2]: on_path without success"),
+    (lambda d: d["aggregate"].update(on_path_rate=0.0), "aggregate.on_path_rate: says 0.0"),
 ])
 def test_malformed_file_names_the_field(tmp_path, results, mutate, expected):
     data = json.loads(results.model_dump_json(by_alias=True))
@@ -71,20 +81,34 @@ def test_malformed_file_names_the_field(tmp_path, results, mutate, expected):
     assert "bad.json" in str(err.value)
 
 
-def test_files_from_before_the_ideal_error_metrics_still_validate(tmp_path, results):
+def old_file_data(results) -> dict:
+    """``results`` as JSON without the metrics added to sur-eval/1 since its first files."""
     data = json.loads(results.model_dump_json(by_alias=True))
     for name in ADDED_METRICS:
         for ep in data["episodes"]:
             del ep[name]
         for agg in (data["aggregate"], *data["per_scenario"].values()):
-            del agg[name]
-    old = read_results(_write(tmp_path, data, "old.json"))
+            for key in aggregate_keys(name):
+                del agg[key]
+    return data
+
+
+def test_files_from_before_the_added_metrics_still_validate(tmp_path, results):
+    assert "on_path" in ADDED_METRICS
+    old = read_results(_write(tmp_path, old_file_data(results), "old.json"))
     assert old.episodes[0].max_ideal_error_m is None
     assert old.aggregate.rms_ideal_error_m is None
+    assert old.episodes[0].on_path is None
+    assert old.aggregate.on_path_rate is None and old.aggregate.on_path_ci95 is None
     assert old.aggregate.max_error_m == results.aggregate.max_error_m
+    assert old.aggregate.success_rate == results.aggregate.success_rate
+    # re-aggregating old episodes leaves the missing rate unknown, not 0
+    again = aggregate(old.episodes, 100)
+    assert again.on_path_rate is None and again.success_rate == old.aggregate.success_rate
     # ... and files written now hold them
-    assert all(name in data_ep for data_ep in json.loads(
-        results.model_dump_json(by_alias=True))["episodes"] for name in ADDED_METRICS)
+    data = json.loads(results.model_dump_json(by_alias=True))
+    assert all(name in data_ep for data_ep in data["episodes"] for name in ADDED_METRICS)
+    assert data["aggregate"]["on_path_rate"] is not None
 
 
 def test_wrong_schema_not_json_not_an_object(tmp_path, results):
