@@ -17,7 +17,9 @@ Both are rendered from a :class:`eval.results.Leaderboard` (so ``sur-eval leader
   for every scenario of ``paper`` and the first :data:`PLOTS_PER_SUITE` of other suites
   (:func:`plotted_names`: the leaderboard keeps only their trajectories);
 - findings: the best sensor-only policy per suite, how each learned agent compares with
-  the best sensor-only baseline (stated whichever way it goes), and the privileged track;
+  the best sensor-only baseline (stated whichever way it goes), the privileged track, and
+  every sensor-only policy that reaches the target far more often than it stays on the
+  path (:func:`on_path_findings`);
 - the multi-robot section (:mod:`eval.multi_board`, if the leaderboard has one): per
   multi-robot suite a summary table and one table per scenario, rows sorted by success
   per agent;
@@ -38,6 +40,7 @@ from pathlib import Path
 
 from eval import multi_board, plots, stats, tables
 from eval.atomic import atomic_write_many
+from eval.metrics import ON_PATH_TOLERANCE_M
 from eval.paper import (
     PAPER_DIGITS,
     PAPER_LABELS,
@@ -54,6 +57,14 @@ PLOTS_PER_SUITE = 3  # figures for the first scenarios of a suite; all of "paper
 FULLY_PLOTTED_SUITES = ("paper",)
 REPORT_FILES = ("leaderboard.json", "leaderboard.md", "leaderboard.html")
 VARIANTS_SUITE = "table3-variants"
+#: a sensor-only policy whose on-path rate is this far below its success rate is named
+#: in the findings
+ON_PATH_GAP = 0.20
+#: a suite of at most this many scenarios gets its gaps named per scenario as well (a
+#: many-layout suite, of one or two episodes a layout, its summary alone)
+ON_PATH_SCENARIOS_MAX = 10
+ON_PATH_NOTE = (f"On path: a success that stayed within {ON_PATH_TOLERANCE_M:g} m of the path "
+                f"wherever no obstacle was active.")
 PRIVILEGED_TITLE = ("Privileged track (these policies know more than their sensors tell "
                     "them: not ranked with the sensor-only policies above)")
 
@@ -96,14 +107,51 @@ def tracks(lb: Leaderboard, results: Sequence[ResultsFile]
             if rs]
 
 
-def _pct(agg) -> str:
-    point, ci = tables.cell_parts(agg, "success")
+def _pct(agg, name: str = "success") -> str:
+    point, ci = tables.cell_parts(agg, name)
     return f"{point} % {ci}".strip()
+
+
+def on_path_findings(lb: Leaderboard, suite: str) -> list[str]:
+    """One sentence per sensor-only policy of ``suite`` whose on-path rate lies at least
+    :data:`ON_PATH_GAP` below its success rate, over the suite or (in a suite of at most
+    :data:`ON_PATH_SCENARIOS_MAX` scenarios) on one of its scenarios: ``success`` does not
+    ask whether the path was followed, and a policy can shortcut to the target."""
+    def gap(agg) -> bool:  # False without an on-path rate (a file from before it)
+        return (agg.on_path_rate is not None and agg.success_rate is not None
+                and agg.success_rate - agg.on_path_rate >= ON_PATH_GAP - 1e-9)
+
+    names = lb.suites.get(suite, [])
+    by_scenario = 1 < len(names) <= ON_PATH_SCENARIOS_MAX
+    out = []
+    for r in suite_results(lb, suite):
+        if is_privileged(lb, r.policy):
+            continue
+        flagged = [(name, r.per_scenario[name]) for name in (names if by_scenario else ())
+                   if name in r.per_scenario and gap(r.per_scenario[name])]
+        scenarios = [f"{name} {tables.format_value('success', agg.success_rate)} → "
+                     f"{tables.format_value('on_path', agg.on_path_rate)} %"
+                     for name, agg in flagged]
+        if gap(r.aggregate):
+            text = (f"{suite}: {r.policy} reaches the target in {_pct(r.aggregate)} of "
+                    f"episodes but stays on the path in only "
+                    f"{_pct(r.aggregate, 'on_path')}")
+        elif scenarios:
+            text = (f"{suite}: {r.policy} reaches the target far more often than it stays "
+                    f"on the path on some scenarios")
+        else:
+            continue
+        if scenarios:
+            text += f"; by scenario (success → on path): {', '.join(scenarios)}"
+        out.append(f"{text} (on path: within {ON_PATH_TOLERANCE_M:g} m wherever no obstacle "
+                   f"is active).")
+    return out
 
 
 def findings(lb: Leaderboard) -> list[str]:
     """Plain sentences: the best sensor-only success rate per suite; each agent against
-    the best sensor-only baseline; the privileged track's success rates."""
+    the best sensor-only baseline; the privileged track's success rates; the sensor-only
+    policies that leave the path (:func:`on_path_findings`)."""
     out = []
     for suite in lb.suites:
         rated = [r for r in suite_results(lb, suite) if r.aggregate.success_rate is not None]
@@ -126,6 +174,7 @@ def findings(lb: Leaderboard) -> list[str]:
         if privileged:
             rates = ", ".join(f"{r.policy} {_pct(r.aggregate)}" for r in privileged)
             out.append(f"{suite}: privileged track (not ranked with the above): {rates}.")
+        out += on_path_findings(lb, suite)
     section = multi_board.section_of(lb)
     if section is not None:
         out += multi_board.findings(section)
@@ -137,8 +186,8 @@ def protocol_text(lb: Leaderboard) -> str:
     return (f"{tables.protocol_summary(p)}; statistics ({p.get('n_resamples', '?')} "
             f"resamples): IQM with 95 % percentile-bootstrap intervals, over a suite "
             f"two-stage (scenarios, then episodes within each), within one scenario over "
-            f"its episodes; success rate with a 95 % Wilson interval within a scenario, "
-            f"over a suite the two-stage bootstrap widened to contain the pooled Wilson "
+            f"its episodes; success and on-path rates with a 95 % Wilson interval within a "
+            f"scenario, over a suite the two-stage bootstrap widened to contain the pooled Wilson "
             f"interval; length, time and maximum error over successful episodes only (not "
             f"ranked in a suite's summary, where policies succeed on different "
             f"scenarios). Privileged policies "
@@ -376,9 +425,9 @@ def _md_seeds(lb: Leaderboard) -> list[str]:
 
 def render_markdown(lb: Leaderboard) -> str:
     lines = ["# sur-gym leaderboard", "", protocol_text(lb), "",
-             "Cells: IQM [95 % CI] (success: rate [95 % CI]; collisions: mean, the "
-             "collision rate); bold: best in column, within a track. "
-             "Figures are in `leaderboard.html`.", ""]
+             "Cells: IQM [95 % CI] (success and on path: rate [95 % CI]; collisions: "
+             "mean, the collision rate); bold: best in column, within a track. "
+             f"{ON_PATH_NOTE} Figures are in `leaderboard.html`.", ""]
     notes = findings(lb)
     if notes:
         lines += ["## Findings", "", *[f"- {n}" for n in notes], ""]
@@ -610,9 +659,9 @@ def _html_multi(lb: Leaderboard) -> str:
 
 def render_html(lb: Leaderboard, figures: bool = True) -> str:
     parts = ["<h1>sur-gym leaderboard</h1>", f'<p class="note">{_e(protocol_text(lb))}</p>',
-             '<p class="note">Cells: IQM with its 95 % CI below it (success: rate with its '
-             "95 % CI; collisions: mean, the collision rate); highlighted: best in column, "
-             "within a track; italic: learned agents.</p>"]
+             '<p class="note">Cells: IQM with its 95 % CI below it (success and on path: rate '
+             "with its 95 % CI; collisions: mean, the collision rate); highlighted: best in "
+             f"column, within a track; italic: learned agents. {_e(ON_PATH_NOTE)}</p>"]
     notes = findings(lb)
     if notes:
         parts.append("<h2>Findings</h2><ul>" + "".join(f"<li>{_e(n)}</li>" for n in notes) +

@@ -3,7 +3,9 @@
 A cell shows the IQM and its 95 % bootstrap interval in the report unit of the metric
 (:data:`eval.metrics.METRIC_SPECS`: lengths in cm); counts and flags (``collisions``)
 show the mean (a rate) and its interval instead, since the IQM of 0/1 values hides any
-minority; the success rate is a percentage with its Wilson interval. ``best_cells`` marks
+minority; the rates (:data:`eval.metrics.RATE_METRICS`: success and on path) are
+percentages with their intervals (Wilson within a scenario); a metric a file does not
+hold (written before it existed) shows "–". ``best_cells`` marks
 the best IQM of a column (ties included) so that a table says plainly who wins.
 """
 
@@ -12,19 +14,20 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from eval.metrics import METRIC_SPECS
+from eval.metrics import METRIC_SPECS, RATE_METRICS
+from eval.results import aggregate_keys
 
 # Table 3 first (Length, Time, Max error), then safety, tracking and effort
-COLUMNS = ("success", "path_length_m", "time_s", "max_error_m", "collisions",
+COLUMNS = ("success", "on_path", "path_length_m", "time_s", "max_error_m", "collisions",
            "min_clearance_m", "max_tracking_error_m", "control_effort", "chattering")
 DIGITS = {"cm": 1, "s": 1, "": 3}
 
 
 def header(name: str) -> str:
-    """Column title with its unit, e.g. ``Length (cm)``; success is ``Success (%)``."""
-    if name == "success":
-        return "Success (%)"
+    """Column title with its unit, e.g. ``Length (cm)``; a rate is in %, ``Success (%)``."""
     spec = METRIC_SPECS[name]
+    if name in RATE_METRICS:
+        return f"{spec.label} (%)"
     return f"{spec.label} ({spec.report_unit})" if spec.report_unit else spec.label
 
 
@@ -33,14 +36,14 @@ def _num(v: float | None, digits: int) -> str:
 
 
 def scaled(name: str, value: float | None) -> float | None:
-    """``value`` of metric ``name`` in its report unit (success rate in %)."""
+    """``value`` of metric ``name`` in its report unit (rates in %)."""
     if value is None:
         return None
-    return value * (100.0 if name == "success" else METRIC_SPECS[name].report_scale)
+    return value * (100.0 if name in RATE_METRICS else METRIC_SPECS[name].report_scale)
 
 
 def format_value(name: str, value: float | None) -> str:
-    digits = 0 if name == "success" else DIGITS.get(METRIC_SPECS[name].report_unit, 3)
+    digits = 0 if name in RATE_METRICS else DIGITS.get(METRIC_SPECS[name].report_unit, 3)
     return _num(scaled(name, value), digits)
 
 
@@ -53,10 +56,14 @@ def headline(name: str) -> str:
 def point_and_ci(agg, name: str, statistic: str | None = None
                  ) -> tuple[float | None, tuple[float | None, float | None]]:
     """The headline value of metric ``name`` in an Aggregate and its 95 % interval
-    (``statistic`` "iqm" or "mean" instead of the headline)."""
-    if name == "success":
-        return agg.success_rate, agg.success_ci95
+    (``statistic`` "iqm" or "mean" instead of the headline); None where the aggregate
+    lacks the metric (a file written before it existed)."""
+    if name in RATE_METRICS:
+        rate, ci = (getattr(agg, key) for key in aggregate_keys(name))
+        return (None, (None, None)) if rate is None else (rate, ci)
     summary = getattr(agg, name)
+    if summary is None:
+        return None, (None, None)
     if (statistic or headline(name)) == "iqm":
         return summary.iqm, summary.ci95
     return summary.mean, summary.mean_ci95

@@ -10,7 +10,7 @@ import subprocess
 import pytest
 from test_eval_support import synthetic_leaderboard
 
-from eval.report import render_html, render_markdown, write_reports
+from eval.report import findings, render_html, render_markdown, write_reports
 from eval.results import read_leaderboard
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
@@ -211,7 +211,7 @@ def test_a_leaderboard_without_multi_section_renders_as_before(board):
 
 
 def test_privileged_policies_have_their_own_track(tmp_path):
-    from eval.report import findings, tracks
+    from eval.report import tracks
 
     lb = synthetic_leaderboard(policies=("smc-apf", "oracle", "test-agent"))
     lb = lb.model_copy(update={"protocol": {**lb.protocol, "privileged": ["oracle"]}})
@@ -239,3 +239,91 @@ def test_table3_shows_the_geometric_minimum_and_the_ideal_error(board):
     assert "Geometric minimum of Max error" in section and "table3 32.0 cm" in section
     assert "real pool, one run per method" in section and "ideal trajectory" in section
     assert "stratified" not in md and "Wilson CI]" not in md
+
+
+def _strip_on_path(result):
+    """``result`` as a results file written before ``on_path`` existed."""
+    def agg(a):
+        return a.model_copy(update={"on_path_rate": None, "on_path_ci95": None})
+
+    return result.model_copy(update={
+        "episodes": [e.model_copy(update={"on_path": None}) for e in result.episodes],
+        "aggregate": agg(result.aggregate),
+        "per_scenario": {k: agg(v) for k, v in result.per_scenario.items()}})
+
+
+def test_on_path_column_after_success_and_old_files_show_a_dash(board):
+    from eval import tables
+
+    assert tables.COLUMNS[:2] == ("success", "on_path")
+    assert tables.header("on_path") == "On path (%)"
+    agg = board.result("smc-apf", "paper").aggregate  # 3 of 4 succeed, all on the path
+    assert agg.on_path_rate == pytest.approx(0.75)
+    lo, hi = agg.on_path_ci95
+    assert tables.cell(agg, "on_path") == f"75 [{100 * lo:.0f}, {100 * hi:.0f}]"
+    assert 0 < lo < 0.75 < hi < 1  # an interval, not a point
+    md = render_markdown(board)
+    head = next(line for line in md.splitlines() if line.startswith("| policy | episodes"))
+    assert "| Success (%) | On path (%) | Length (cm) |" in head
+    old = board.model_copy(update={"results": [_strip_on_path(r) for r in board.results]})
+    assert tables.cell(old.results[0].aggregate, "on_path") == "–"
+    old_md = render_markdown(old)
+    row = next(line for line in old_md.splitlines() if line.startswith("| smc-apf | 4 |"))
+    assert row.split(" | ")[3] == "–"  # policy, episodes, success, on path
+    assert "–" in render_html(old, figures=False)
+    assert not any("on the path" in n for n in findings(old))
+
+
+def test_on_path_is_bold_for_the_best_policy():
+    from eval import tables
+
+    lb = synthetic_leaderboard(policies=("follower", "shortcut"), agents=(),
+                               offsets={"follower": 0.0, "shortcut": 0.7})
+    aggs = [lb.result(p, "paper").aggregate for p in ("follower", "shortcut")]
+    assert [a.success_rate for a in aggs] == [0.75, 0.75]
+    assert [a.on_path_rate for a in aggs] == [0.75, 0.0]
+    assert tables.best_cells(aggs, "on_path", summary=True) == {0}
+    assert tables.best_cells(aggs, "success", summary=True) == {0, 1}
+
+
+def test_findings_name_a_policy_that_leaves_the_path_and_not_one_that_follows_it():
+    from eval.report import on_path_findings
+
+    # a bump of 0.7 m or more leaves the path where no obstacle is active (0.5 m allowed)
+    lb = synthetic_leaderboard(policies=("follower", "shortcut", "oracle"), agents=(),
+                               suites={"paper": ["table3", "pool_tracking"]},
+                               offsets={"follower": 0.0, "shortcut": 0.7, "oracle": 0.7})
+    lb = lb.model_copy(update={"protocol": {**lb.protocol, "privileged": ["oracle"]}})
+    lines = on_path_findings(lb, "paper")
+    assert len(lines) == 1  # the follower stays on it, the oracle is not ranked
+    assert lines[0].startswith("paper: shortcut reaches the target in 75 % [")
+    assert "stays on the path in only 0 % [" in lines[0]
+    assert "table3 75 → 0 %, pool_tracking 75 → 0 %" in lines[0]
+    assert "within 0.5 m wherever no obstacle is active" in lines[0]
+    assert lines[0] in findings(lb) and lines[0] in render_markdown(lb)
+
+
+def test_findings_on_path_gap_threshold_and_a_scenario_gap_alone():
+    from eval.report import on_path_findings
+
+    lb = synthetic_leaderboard(policies=("follower",), agents=(),
+                               suites={"paper": ["table3", "pool_tracking"]},
+                               offsets={"follower": 0.0})
+    result = lb.results[0]
+
+    def with_rates(suite_rate, table3_rate):
+        per = dict(result.per_scenario)
+        per["table3"] = per["table3"].model_copy(update={"on_path_rate": table3_rate})
+        r = result.model_copy(update={
+            "aggregate": result.aggregate.model_copy(update={"on_path_rate": suite_rate}),
+            "per_scenario": per})
+        return on_path_findings(lb.model_copy(update={"results": [r]}), "paper")
+
+    success = result.aggregate.success_rate
+    assert with_rates(success - 0.19, success) == []  # 19 points: no line
+    assert len(with_rates(success - 0.20, success)) == 1  # 20 points: a line
+    (line,) = with_rates(success, 0.0)  # only table3 leaves the path
+    assert line.startswith("paper: follower reaches the target far more often than it stays "
+                           "on the path on some scenarios; by scenario (success → on path): "
+                           "table3 75 → 0 %")
+    assert "pool_tracking" not in line

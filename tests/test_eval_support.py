@@ -102,14 +102,17 @@ def synthetic_results(policy: str, scenarios=("table3",), episodes: int = 4,
                     collect({"synthetic": True}), n_resamples=200)
 
 
-def synthetic_leaderboard(policies=("smc-apf", "test-agent"), agents=("test-agent",)):
-    """A tiny Leaderboard: two suites of one scenario each, synthetic episodes."""
+def synthetic_leaderboard(policies=("smc-apf", "test-agent"), agents=("test-agent",),
+                          suites=None, offsets=None):
+    """A tiny Leaderboard: by default two suites of one scenario each, synthetic episodes
+    (the i-th policy's bump ``0.03 * i`` m larger, or ``offsets[policy]``)."""
     from eval.meta import collect
     from eval.results import Leaderboard
 
-    suites = {"paper": ["table3"], "procedural-easy": ["procedural-easy@7005"]}
-    results = [synthetic_results(p, tuple(names), episodes=4, offset=0.03 * i, suite=suite)
-               for i, p in enumerate(policies) for suite, names in suites.items()]
+    suites = suites or {"paper": ["table3"], "procedural-easy": ["procedural-easy@7005"]}
+    offsets = offsets or {p: 0.03 * i for i, p in enumerate(policies)}
+    results = [synthetic_results(p, tuple(names), episodes=4, offset=offsets[p], suite=suite)
+               for p in policies for suite, names in suites.items()]
     return Leaderboard(protocol={"name": "synthetic", "seed_groups": 1, "episodes": 4,
                                  "seed": 0, "group_seeds": [0], "n_resamples": 200,
                                  "agents": list(agents)},
