@@ -9,8 +9,8 @@ draws the scenarios with replacement, the same draw for both sides, then within 
 scenario the seeds with replacement, again the same for both sides, and takes the
 difference of the two statistics. So a policy that is better on some scenarios and worse
 on others gets an interval that shows it, and with one scenario this is the paired
-bootstrap of its episodes. Counts and flags (success, reached, collisions) always compare
-means (rates). Metrics aggregated over successes (length, time, maximum error) take each
+bootstrap of its episodes. Counts and flags (success, on_path, reached, collisions) always
+compare means (rates). Metrics aggregated over successes (length, time, maximum error) take each
 side's statistic over that side's successful episodes among the drawn pairs. The verdict
 says whether the interval excludes 0, and whether that is better or worse for B given the
 metric's direction.

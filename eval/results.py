@@ -286,7 +286,7 @@ def aggregate_problems(where: str, agg: Any, episodes: list[Any]) -> list[str]:
         flags = [getattr(e, name) for e in episodes]
         # None: no rate, in a file written before the metric existed
         rate = (sum(map(bool, flags)) / n if n and None not in flags else None)
-        stated = getattr(agg, f"{name}_rate")
+        stated = getattr(agg, aggregate_keys(name)[0])
         if not _close(stated, rate):
             problems.append(f"{where}.{name}_rate: says {stated}, the episodes give {rate}")
     success = [bool(e.success) for e in episodes]
