@@ -133,6 +133,12 @@ METRIC_NAMES = tuple(METRIC_SPECS)
 RATE_METRICS = ("success", "on_path")
 
 
+def aggregate_keys(name: str) -> tuple[str, ...]:
+    """The keys of metric ``name`` in an aggregate (:data:`eval.results.Aggregate`):
+    ``<name>_rate`` and ``<name>_ci95`` for a rate, else ``name``."""
+    return (f"{name}_rate", f"{name}_ci95") if name in RATE_METRICS else (name,)
+
+
 @dataclasses.dataclass
 class Trajectory:
     waypoints_m: np.ndarray  # [W, 3] reference path

@@ -43,7 +43,7 @@ from pydantic import (
 )
 
 from eval.atomic import atomic_write
-from eval.metrics import METRIC_SPECS, RATE_METRICS
+from eval.metrics import METRIC_SPECS, RATE_METRICS, aggregate_keys
 from sur_gym.scenarios.errors import validation_lines
 
 SCHEMA = "sur-eval/1"
@@ -139,12 +139,6 @@ ADDED_METRICS = ("max_ideal_error_m", "rms_ideal_error_m", "on_path")
 
 def _metric_field(name: str, annotation: Any) -> tuple[Any, Any]:
     return (annotation | None, None) if name in ADDED_METRICS else (annotation, ...)
-
-
-def aggregate_keys(name: str) -> tuple[str, ...]:
-    """The keys of metric ``name`` in an :data:`Aggregate`: ``<name>_rate`` and
-    ``<name>_ci95`` for a rate (:data:`eval.metrics.RATE_METRICS`), else ``name``."""
-    return (f"{name}_rate", f"{name}_ci95") if name in RATE_METRICS else (name,)
 
 
 def _aggregate_fields() -> dict[str, tuple[Any, Any]]:

@@ -14,8 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from eval.metrics import METRIC_SPECS, RATE_METRICS
-from eval.results import aggregate_keys
+from eval.metrics import METRIC_SPECS, RATE_METRICS, aggregate_keys
 
 # Table 3 first (Length, Time, Max error), then safety, tracking and effort
 COLUMNS = ("success", "on_path", "path_length_m", "time_s", "max_error_m", "collisions",

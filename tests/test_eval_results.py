@@ -8,14 +8,8 @@ from test_eval_support import synthetic_results
 
 from eval.aggregate import aggregate, per_scenario
 from eval.atomic import atomic_open, atomic_write
-from eval.results import (
-    ADDED_METRICS,
-    SCHEMA,
-    ResultsError,
-    aggregate_keys,
-    read_results,
-    write_results,
-)
+from eval.metrics import aggregate_keys
+from eval.results import ADDED_METRICS, SCHEMA, ResultsError, read_results, write_results
 
 
 @pytest.fixture(scope="module")
