@@ -8,15 +8,20 @@ labelled, scaled and aggregated in reports is :data:`METRIC_SPECS`.
 
 Definitions (units in the names):
 - ``success``: the target was reached without a collision before the time limit.
-- ``on_path``: ``success``, and the robot stayed within :data:`ON_PATH_TOLERANCE_M`
-  (0.5 m) of the reference path wherever no obstacle was active, i.e. ``success and
-  max_tracking_error_m <= ON_PATH_TOLERANCE_M`` (``success`` alone where an obstacle was
-  active at every step). ``success`` does not ask whether the path was followed, and a
-  policy can exploit that: the shipped PPO agent swims straight to the target of
-  ``pool_tracking`` (a U-shaped 6.09 m path whose target lies 1.4 m from the start:
-  length 198 cm, maximum tracking error 70 cm, success 100 %) and wanders up to 3.4 m
-  off the obstacle-free path of ``case1_tracking``, while SMC-APF's maximum tracking
-  error there is 4 cm.
+- ``path_coverage``: the share of the reference path's free stretches that the hull
+  centre came within the scenario's activation radius R_s of. A path point is free when
+  every obstacle's surface stays at least R_s from it throughout the episode (movers
+  sampled every :data:`OBSTACLE_TIME_STEP_S`): no obstacle gives a reason to leave it by
+  more than R_s (Fig. 4: avoidance acts inside R_s). The path is sampled every
+  :data:`PATH_SPACING_M`. NaN where no point is free.
+- ``on_path``: ``success`` with ``path_coverage`` at least :data:`ON_PATH_MIN_COVERAGE`
+  (``success`` alone where no path point is free). ``success`` does not ask whether the
+  path was followed, and a policy can exploit that: the shipped PPO agent swims straight
+  to the target of ``pool_tracking`` (a U-shaped 6.09 m path whose target lies 1.4 m from
+  the start: length 198 cm, success 100 %, coverage 0.35) and of ``case1_tracking``
+  (coverage 0.14), where SMC-APF covers the whole free path. A maximum-error threshold
+  cannot tell the two apart: SMC-APF's return to the path after an avoidance takes it
+  0.3-1.6 m off on ``case2_static`` and ``case3_moving`` while no obstacle is active.
 - ``reached``: the target was reached (hull centre within the scenario's
   ``target_radius_m``, 0.15 m by default); a collision ends the episode first, so
   ``reached`` implies no collision in SUR-Obstacles-v0.
@@ -56,18 +61,34 @@ import dataclasses
 import math
 from typing import Any
 
+import numba
 import numpy as np
 
 from sur_gym.ideal import IdealPath, ideal_path
+from sur_gym.obstacles import (
+    MOTION_STATIC,
+    O_HALF_HEIGHT,
+    O_KIND,
+    O_MOTION,
+    O_RADIUS,
+    OBSTACLE_FIELDS,
+    obstacle_center,
+    pack_obstacle,
+    surface_distance,
+)
 from sur_gym.path import distance_to_polyline
-from sur_gym.reward import PATH_ERROR_SCALE_M
 from sur_gym.scenarios import Scenario
 
-#: how far from the reference path (m), wherever no obstacle is active, an ``on_path``
-#: episode may go: the distance at which SUR-Obstacles-v1's reward already counts a robot
-#: as wholly off the path (its path-error rate saturates), about one hull diameter
-#: (0.54 m); one number for both, not a second one
-ON_PATH_TOLERANCE_M = PATH_ERROR_SCALE_M
+#: path_coverage: the path is sampled every PATH_SPACING_M, moving obstacles every
+#: OBSTACLE_TIME_STEP_S of the episode (they move at most a few tenths of a metre in that
+#: time, against an activation radius of 0.8-1 m)
+PATH_SPACING_M = 0.05
+OBSTACLE_TIME_STEP_S = 1.0
+#: the share of the free path an ``on_path`` episode covers at least. Measured on dev
+#: seeds (90000-90004 on the paper scenarios, dev layouts 500000-500039 of each procedural
+#: level): SMC-APF's successes cover 0.83-1.0 of it, PPO's straight swims to the target of
+#: the paper scenarios 0.12-0.48
+ON_PATH_MIN_COVERAGE = 0.8
 
 
 @dataclasses.dataclass(frozen=True)
@@ -97,8 +118,11 @@ METRIC_SPECS: dict[str, MetricSpec] = {s.name: s for s in (
     MetricSpec("success", bool, "Success", "", "higher",
                description="target reached without a collision before the time limit"),
     MetricSpec("on_path", bool, "On path", "", "higher",
-               description=f"success, within {ON_PATH_TOLERANCE_M:g} m of the path "
-                           f"wherever no obstacle is active"),
+               description=f"success covering at least {ON_PATH_MIN_COVERAGE:g} of the "
+                           f"path's free stretches (path_coverage)"),
+    MetricSpec("path_coverage", float, "Path coverage", "", "higher", "success",
+               description="share of the path's free stretches (R_s from every obstacle) "
+                           "passed within R_s"),
     MetricSpec("reached", bool, "Reached", "", "higher",
                description="target reached (within target_radius_m)"),
     MetricSpec("collisions", int, "Collisions", "", "lower",
@@ -151,6 +175,10 @@ class Trajectory:
     reached: bool = False
     target_m: np.ndarray | None = None
     ideal: IdealPath | None = None  # the scenario's ideal trajectory (None: unknown)
+    # the scenario's obstacles as sur_gym.obstacles rows [O, fields] and its activation
+    # radius R_s (m), for path_coverage (None: unknown, every path point counts as free)
+    obstacles: np.ndarray | None = None
+    activation_radius_m: float | None = None
 
     @classmethod
     def start(cls, scenario, info: dict[str, Any], robot: int = 0) -> Trajectory:
@@ -167,10 +195,13 @@ class Trajectory:
 
     @staticmethod
     def _reference(scenario, robot: int) -> dict[str, Any]:
+        known = isinstance(scenario, Scenario)
         return {"waypoints_m": np.asarray(scenario.robots[robot].path_m, dtype=float),
                 "target_m": np.asarray(scenario.robots[robot].path_m[-1], dtype=float),
-                "ideal": (ideal_path(scenario, robot) if isinstance(scenario, Scenario)
-                          else None)}
+                "ideal": ideal_path(scenario, robot) if known else None,
+                "obstacles": (np.array([pack_obstacle(o) for o in scenario.obstacles]
+                                       ).reshape(-1, OBSTACLE_FIELDS) if known else None),
+                "activation_radius_m": float(scenario.activation_radius_m) if known else None}
 
     def _add(self, info: dict[str, Any]) -> None:
         self.time_s.append(float(info["time_s"]))
@@ -204,6 +235,55 @@ def ideal_error_series(traj: Trajectory) -> np.ndarray:
     return traj.ideal.distance_m(positions)
 
 
+def path_points(waypoints_m: np.ndarray, spacing_m: float = PATH_SPACING_M) -> np.ndarray:
+    """Points [P, 3] along the polyline, at most ``spacing_m`` apart, both ends included."""
+    wps = np.asarray(waypoints_m, dtype=float)
+    parts = [a + (b - a) * np.linspace(0.0, 1.0, max(int(np.ceil(np.linalg.norm(b - a)
+                                                                 / spacing_m)), 1),
+                                       endpoint=False)[:, None]
+             for a, b in zip(wps[:-1], wps[1:], strict=True)]
+    return np.concatenate([*parts, wps[-1:]])
+
+
+@numba.njit(cache=True)
+def _clear_of_obstacles(points, rows, times, radius_m, free):
+    """``free[i]`` stays True while every obstacle's surface is at least ``radius_m`` from
+    point i at every time of ``times`` (a static obstacle: at its one position)."""
+    centre = np.zeros(3)
+    for k in range(rows.shape[0]):
+        n_times = 1 if int(rows[k, O_MOTION]) == MOTION_STATIC else times.shape[0]
+        for j in range(n_times):
+            obstacle_center(rows[k], times[j], centre)
+            for i in range(points.shape[0]):
+                if free[i] and surface_distance(
+                        points[i, 0], points[i, 1], points[i, 2], int(rows[k, O_KIND]),
+                        centre[0], centre[1], centre[2], rows[k, O_RADIUS],
+                        rows[k, O_HALF_HEIGHT]) < radius_m:
+                    free[i] = False
+
+
+def path_coverage(traj: Trajectory) -> float:
+    """``path_coverage`` of the module docstring: the share of the free path points that
+    the hull centre passed within R_s of (NaN where none is free; with no obstacle list
+    known every point is free, and without R_s the schema's default is the tolerance)."""
+    points = path_points(traj.waypoints_m)
+    radius = (traj.activation_radius_m if traj.activation_radius_m is not None
+              else Scenario.model_fields["activation_radius_m"].default)
+    free = np.ones(len(points), dtype=bool)
+    if traj.obstacles is not None and len(traj.obstacles):
+        times = np.asarray(traj.time_s, dtype=float)
+        # the recorded times about OBSTACLE_TIME_STEP_S apart, and the last
+        picks = np.unique(np.searchsorted(times, np.arange(0.0, times[-1],
+                                                           OBSTACLE_TIME_STEP_S)))
+        _clear_of_obstacles(points, np.ascontiguousarray(traj.obstacles, dtype=float),
+                            np.append(times[picks], times[-1]), float(radius), free)
+    if not free.any():
+        return math.nan
+    pos = np.asarray(traj.position_m, dtype=float)
+    track = pos if len(pos) > 1 else np.repeat(pos, 2, axis=0)  # a polyline of >= 1 segment
+    return float(np.mean(distance_to_polyline(points[free], track) <= radius))
+
+
 def episode_metrics(traj: Trajectory) -> dict[str, float | bool | int]:
     """Every metric of :data:`METRIC_SPECS` for one episode (see the module docstring)."""
     pos = np.asarray(traj.position_m, dtype=float)
@@ -215,17 +295,18 @@ def episode_metrics(traj: Trajectory) -> dict[str, float | bool | int]:
     final_distance = (float(np.linalg.norm(pos[-1] - traj.target_m))
                       if traj.target_m is not None else math.nan)
     success = bool(traj.reached and not traj.collision)
-    tracking = float(err[free].max()) if free.any() else math.nan
+    coverage = path_coverage(traj)
     return {
         "success": success,
-        # NaN (an obstacle active throughout): no obstacle-free step to hold to the path
-        "on_path": success and (math.isnan(tracking) or tracking <= ON_PATH_TOLERANCE_M),
+        # NaN: no path point is free of obstacles, nothing to hold the robot to
+        "on_path": success and (math.isnan(coverage) or coverage >= ON_PATH_MIN_COVERAGE),
+        "path_coverage": coverage,
         "reached": bool(traj.reached),
         "collisions": int(traj.collision),
         "path_length_m": float(steps.sum()),
         "time_s": float(traj.time_s[-1]),
         "max_error_m": float(err.max()),
-        "max_tracking_error_m": tracking,
+        "max_tracking_error_m": float(err[free].max()) if free.any() else math.nan,
         "rms_error_m": float(np.sqrt(np.mean(err**2))),
         "max_ideal_error_m": float(ideal_err.max()),
         "rms_ideal_error_m": float(np.sqrt(np.mean(ideal_err**2))),

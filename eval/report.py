@@ -40,7 +40,7 @@ from pathlib import Path
 
 from eval import multi_board, plots, stats, tables
 from eval.atomic import atomic_write_many
-from eval.metrics import ON_PATH_TOLERANCE_M
+from eval.metrics import ON_PATH_MIN_COVERAGE
 from eval.paper import (
     PAPER_DIGITS,
     PAPER_LABELS,
@@ -63,8 +63,9 @@ ON_PATH_GAP = 0.20
 #: a suite of at most this many scenarios gets its gaps named per scenario as well (a
 #: many-layout suite, of one or two episodes a layout, its summary alone)
 ON_PATH_SCENARIOS_MAX = 10
-ON_PATH_NOTE = (f"On path: a success that stayed within {ON_PATH_TOLERANCE_M:g} m of the path "
-                f"wherever no obstacle was active.")
+ON_PATH_RULE = (f"a success that passed within R_s of at least {ON_PATH_MIN_COVERAGE:.0%} of "
+                f"the path's free stretches, those at least R_s from every obstacle")
+ON_PATH_NOTE = f"On path: {ON_PATH_RULE}."
 PRIVILEGED_TITLE = ("Privileged track (these policies know more than their sensors tell "
                     "them: not ranked with the sensor-only policies above)")
 
@@ -143,8 +144,7 @@ def on_path_findings(lb: Leaderboard, suite: str) -> list[str]:
             continue
         if scenarios:
             text += f"; by scenario (success → on path): {', '.join(scenarios)}"
-        out.append(f"{text} (on path: within {ON_PATH_TOLERANCE_M:g} m wherever no obstacle "
-                   f"is active).")
+        out.append(f"{text} (on path: {ON_PATH_RULE}).")
     return out
 
 

@@ -104,7 +104,7 @@ METRIC_RANGES: dict[str, tuple[float | None, float | None]] = {
     "max_tracking_error_m": (0.0, None), "rms_error_m": (0.0, None),
     "max_ideal_error_m": (0.0, None), "rms_ideal_error_m": (0.0, None),
     "min_clearance_m": (None, None), "control_effort": (0.0, 1.0), "chattering": (0.0, 2.0),
-    "final_distance_m": (0.0, None),
+    "final_distance_m": (0.0, None), "path_coverage": (0.0, 1.0),
 }
 
 
@@ -134,7 +134,7 @@ def _episode_type(name: str, kind: type) -> Any:
     return _in_range(*METRIC_RANGES.get(name, (None, None)))
 # metrics added to sur-eval/1 after its first files were written: optional (null when
 # absent), so that those files still validate
-ADDED_METRICS = ("max_ideal_error_m", "rms_ideal_error_m", "on_path")
+ADDED_METRICS = ("max_ideal_error_m", "rms_ideal_error_m", "on_path", "path_coverage")
 
 
 def _metric_field(name: str, annotation: Any) -> tuple[Any, Any]:

@@ -14,10 +14,14 @@ from eval.aggregate import aggregate, metric_groups, per_scenario
 from eval.metrics import (
     METRIC_NAMES,
     METRIC_SPECS,
-    ON_PATH_TOLERANCE_M,
+    Trajectory,
     episode_metrics,
     error_series,
+    path_points,
 )
+from sur_gym.obstacles import pack_obstacle
+from sur_gym.scenarios import load_scenario
+from sur_gym.scenarios.schema import CylinderObstacle, ShuttleMotion
 
 LINE = [(0.0, 0.0, -1.0), (10.0, 0.0, -1.0)]
 
@@ -89,54 +93,96 @@ def along(waypoints, n_per_leg=20, offset=(0.0, 0.0, 0.0)):
 
 
 def test_on_path_tells_a_shortcut_to_the_target_from_following_the_path():
-    assert ON_PATH_TOLERANCE_M == pytest.approx(0.5)  # sur_gym.reward.PATH_ERROR_SCALE_M
     shortcut = along([U_PATH[0], U_PATH[-1]])  # straight up the open side of the U
     m = episode_metrics(synthetic_trajectory(shortcut, U_PATH, reached=True))
-    assert m["max_tracking_error_m"] == pytest.approx(0.7)  # half way between the arms
+    # it passes within R_s (0.8 m by default) of the first 0.8 m of each 3 m arm only
+    assert m["path_coverage"] == pytest.approx(2 * 0.8 / 7.4, abs=0.02)
     assert m["success"] and not m["on_path"]
     follow = along(U_PATH, offset=(0.0, 0.0, 0.1))
     m = episode_metrics(synthetic_trajectory(follow, U_PATH, reached=True))
-    assert m["path_length_m"] > 7.0 and m["max_tracking_error_m"] == pytest.approx(0.1)
+    assert m["path_length_m"] > 7.0 and m["path_coverage"] == 1.0
     assert m["success"] and m["on_path"]
 
 
-@pytest.mark.parametrize("depth_m, on_path", [(0.45, True), (0.55, False)])
-def test_on_path_tolerance_is_the_boundary(depth_m, on_path):
-    pos = along(U_PATH, offset=(0.0, 0.0, depth_m))
-    m = episode_metrics(synthetic_trajectory(pos, U_PATH, reached=True))
-    assert m["max_tracking_error_m"] == pytest.approx(depth_m)
-    assert m["on_path"] is on_path
+def test_path_points_are_spaced_and_keep_both_ends():
+    pts = path_points(U_PATH, spacing_m=0.1)
+    np.testing.assert_allclose(pts[[0, -1]], np.asarray(U_PATH)[[0, -1]])
+    gaps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    assert gaps.max() <= 0.1 + 1e-9 and len(pts) == 2 * 30 + 14 + 1  # two arms, the base
 
 
-def test_on_path_ignores_the_steps_near_an_obstacle():
-    pos = along(U_PATH)
-    pos[25:35, 0] += 1.0  # a swerve 1 m off the path while avoiding
-    active = np.zeros(len(pos), bool)
-    m = episode_metrics(synthetic_trajectory(pos, U_PATH, reached=True, active=active))
-    assert not m["on_path"]
-    active[25:35] = True
-    m = episode_metrics(synthetic_trajectory(pos, U_PATH, reached=True, active=active))
-    assert m["max_error_m"] == pytest.approx(1.0) and m["on_path"]
+@pytest.mark.parametrize("offset_m, covered", [(0.75, True), (0.85, False)])
+def test_coverage_tolerance_is_the_activation_radius(offset_m, covered):
+    """A run parallel to the path counts it covered within R_s and not beyond."""
+    pos = along(LINE, offset=(0.0, offset_m, 0.0))
+    for radius, expected in ((0.8, covered), (1.0, True)):
+        traj = synthetic_trajectory(pos, LINE, reached=True)
+        traj.activation_radius_m = radius
+        assert (episode_metrics(traj)["path_coverage"] == 1.0) is expected
+
+
+def _post(x_m, y_m, radius_m=0.1, motion=None):
+    """A full-depth post as the env's obstacle row."""
+    kw = {"motion": motion} if motion is not None else {}
+    return pack_obstacle(CylinderObstacle(name="post", center_m=(x_m, y_m, -1.0),
+                                          radius_m=radius_m, height_m=4.0, **kw))
+
+
+def test_coverage_leaves_out_the_path_near_an_obstacle():
+    """A 6 m swerve round a 2 m wide post on the line: the path within R_s of the post is
+    not asked for, so the swerve is on the path; the same swerve with no post is not."""
+    pos = along(LINE, n_per_leg=200)
+    pos[(pos[:, 0] > 2.0) & (pos[:, 0] < 8.0), 1] = 2.0
+    traj = synthetic_trajectory(pos, LINE, reached=True)
+    m = episode_metrics(traj)
+    # covered: x <= 2.8 and x >= 7.2 (within 0.8 m of the run or of its side steps)
+    assert m["path_coverage"] == pytest.approx(5.6 / 10.0, abs=0.02) and not m["on_path"]
+    traj.obstacles, traj.activation_radius_m = np.array([_post(5.0, 0.0, 1.0)]), 0.8
+    m = episode_metrics(traj)
+    # free: x <= 5 - 1.8 and x >= 5 + 1.8, 6.4 m of path, of which 5.6 m covered
+    assert m["path_coverage"] == pytest.approx(5.6 / 6.4, abs=0.02) and m["on_path"]
+
+
+def test_coverage_leaves_out_the_path_a_mover_sweeps():
+    """A mover shuttling across the line at x = 5 keeps the path near its lane from
+    counting, at the times it is there; parked far from the line it does not."""
+    pos = along(LINE, n_per_leg=200)
+    pos[(pos[:, 0] > 2.0) & (pos[:, 0] < 8.0), 1] = 2.0
+    crossing = ShuttleMotion(to_m=(5.0, -3.0, -1.0), speed_mps=0.5)
+    traj = synthetic_trajectory(pos, LINE, reached=True)  # 20 s: it crosses the line
+    traj.obstacles, traj.activation_radius_m = np.array([_post(5.0, 3.0, 1.0, crossing)]), 0.8
+    assert episode_metrics(traj)["on_path"]
+    parked = np.array([_post(5.0, 3.0, 1.0)])  # static, 2 m off the line
+    traj.obstacles = parked
+    assert not episode_metrics(traj)["on_path"]
 
 
 def test_a_failure_is_never_on_the_path():
     follow = along(U_PATH)
     timed_out = episode_metrics(synthetic_trajectory(follow, U_PATH))
-    assert timed_out["max_tracking_error_m"] == pytest.approx(0.0, abs=1e-12)
+    assert timed_out["path_coverage"] == 1.0
     assert not timed_out["success"] and not timed_out["on_path"]
     crashed = episode_metrics(synthetic_trajectory(follow, U_PATH, reached=True,
                                                    collision_at=len(follow) - 1))
     assert crashed["reached"] and not crashed["success"] and not crashed["on_path"]
 
 
-def test_on_path_is_success_where_an_obstacle_was_active_throughout():
-    shortcut = along([U_PATH[0], U_PATH[-1]])
-    active = np.ones(len(shortcut), bool)
+def test_on_path_is_success_where_no_path_point_is_free():
+    shortcut = along([LINE[0], LINE[-1]], offset=(0.0, 3.0, 0.0))
     for reached in (True, False):
-        m = episode_metrics(synthetic_trajectory(shortcut, U_PATH, reached=reached,
-                                                 active=active))
-        assert math.isnan(m["max_tracking_error_m"])
+        traj = synthetic_trajectory(shortcut, LINE, reached=reached)
+        traj.obstacles = np.array([_post(x, 0.0, 0.5) for x in range(0, 11)])
+        traj.activation_radius_m = 0.8
+        m = episode_metrics(traj)
+        assert math.isnan(m["path_coverage"])
         assert m["on_path"] is m["success"] is reached
+
+
+def test_trajectories_of_a_scenario_know_its_obstacles():
+    scenario = load_scenario("pool_obstacles")
+    traj = Trajectory.from_arrays(scenario, time_s=np.zeros(1), position_m=np.zeros((1, 3)))
+    assert traj.obstacles.shape[0] == len(scenario.obstacles) == 3
+    assert traj.activation_radius_m == scenario.activation_radius_m
 
 
 def test_collisions_and_clearance():

@@ -278,7 +278,7 @@ def test_on_path_is_bold_for_the_best_policy():
     from eval import tables
 
     lb = synthetic_leaderboard(policies=("follower", "shortcut"), agents=(),
-                               offsets={"follower": 0.0, "shortcut": 0.7})
+                               offsets={"follower": 0.0, "shortcut": 2.0})
     aggs = [lb.result(p, "paper").aggregate for p in ("follower", "shortcut")]
     assert [a.success_rate for a in aggs] == [0.75, 0.75]
     assert [a.on_path_rate for a in aggs] == [0.75, 0.0]
@@ -289,17 +289,17 @@ def test_on_path_is_bold_for_the_best_policy():
 def test_findings_name_a_policy_that_leaves_the_path_and_not_one_that_follows_it():
     from eval.report import on_path_findings
 
-    # a bump of 0.7 m or more leaves the path where no obstacle is active (0.5 m allowed)
+    # a 2 m bump passes well beyond R_s (0.8 m) of most of the path
     lb = synthetic_leaderboard(policies=("follower", "shortcut", "oracle"), agents=(),
                                suites={"paper": ["table3", "pool_tracking"]},
-                               offsets={"follower": 0.0, "shortcut": 0.7, "oracle": 0.7})
+                               offsets={"follower": 0.0, "shortcut": 2.0, "oracle": 2.0})
     lb = lb.model_copy(update={"protocol": {**lb.protocol, "privileged": ["oracle"]}})
     lines = on_path_findings(lb, "paper")
     assert len(lines) == 1  # the follower stays on it, the oracle is not ranked
     assert lines[0].startswith("paper: shortcut reaches the target in 75 % [")
     assert "stays on the path in only 0 % [" in lines[0]
     assert "table3 75 → 0 %, pool_tracking 75 → 0 %" in lines[0]
-    assert "within 0.5 m wherever no obstacle is active" in lines[0]
+    assert "passed within R_s of at least 80% of the path's free stretches" in lines[0]
     assert lines[0] in findings(lb) and lines[0] in render_markdown(lb)
 
 

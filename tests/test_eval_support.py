@@ -67,7 +67,8 @@ def test_constant_policy_acts_on_a_batch():
 def synthetic_results(policy: str, scenarios=("table3",), episodes: int = 4,
                       offset: float = 0.0, seed: int = 0, suite: str = "synthetic"):
     """A ResultsFile without running the simulator: each episode follows the scenario's
-    path with a sideways bump (``0.05 + offset`` m, more per seed), trajectories included."""
+    path (40 points evenly spaced along it) with a sideways bump (``0.05 + offset`` m,
+    more per seed), trajectories included."""
     from eval.evaluate import Job, JobResult, assemble, trajectory_record
     from eval.meta import collect
     from eval.suites import Suite
@@ -78,7 +79,9 @@ def synthetic_results(policy: str, scenarios=("table3",), episodes: int = 4,
         scene = load_scenario(name)
         wps = scene.path_array(0)
         s = np.linspace(0.0, 1.0, 40)
-        line = wps[0] + s[:, None] * (wps[-1] - wps[0])
+        # along the path by arc length (a U-shaped path is followed, not cut across)
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(wps, axis=0), axis=1))])
+        line = np.stack([np.interp(s * arc[-1], arc, wps[:, i]) for i in range(3)], axis=1)
         rows, trajs = [], []
         for k in range(episodes):
             pos = line.copy()
