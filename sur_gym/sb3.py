@@ -67,6 +67,10 @@ class SURVecEnv(VecEnv):
         super().__init__(num_envs, self.venv.single_observation_space,
                          self.venv.single_action_space)
         self._actions: np.ndarray | None = None
+        #: the vector env's own info of the last step (arrays over robots, ``final_info``
+        #: for the robots whose episode ended), for training wrappers that read more
+        #: than SB3's per-env dicts carry (``train.path_gate``)
+        self.last_infos: dict[str, Any] = {}
 
     def reset(self) -> np.ndarray:
         # SB3 hands seeds through seed() (sub-env i gets seed + i); None keeps streams going
@@ -81,6 +85,7 @@ class SURVecEnv(VecEnv):
 
     def step_wait(self):
         obs, rewards, terminated, truncated, infos = self.venv.step(self._actions)
+        self.last_infos = infos
         dones = terminated | truncated
         out: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         if dones.any():

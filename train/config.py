@@ -71,11 +71,23 @@ class CurriculumStage(_Model):
     final_learning_rate: float | None = Field(None, gt=0)
 
 
+class PathGateSpec(_Model):
+    """No ``reached`` bonus for a target reached off the path (train/path_gate.py): the
+    bead looks ``window_m`` of arc ahead and follows a robot within ``radius_m``; it must
+    end within ``end_tolerance_m`` of the path's end (m)."""
+
+    window_m: float = Field(4.0, gt=0.0)
+    radius_m: float = Field(1.0, gt=0.0)
+    end_tolerance_m: float = Field(0.3, gt=0.0)
+
+
 class ShapingSpec(_Model):
     """Training-only reward terms (train/shaping.py); 0 turns a term off."""
 
     # per second at 90 deg between the nose and the path tangent (1 - cos of the angle)
     heading_per_s: float = Field(0.0, ge=0.0)
+    # None: off (train/path_gate.py)
+    path_gate: PathGateSpec | None = None
 
 
 class PretrainSpec(_Model):

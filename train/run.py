@@ -47,6 +47,7 @@ from train.export import agent_folder, export_agent, warm_start
 from train.imitation import Dataset, FreezeActor, KeepImitating, pretrain
 from train.interrupt import StopOnRequest, StopRequests, interrupted_summary, run_stoppable
 from train.memory import EchoMemoryWrapper
+from train.path_gate import PathGate
 from train.progress import ProgressLines, held_out_line, say
 from train.residual import ResidualWrapper
 from train.shaping import HeadingShaping
@@ -114,6 +115,8 @@ def _with_inputs(venv, cfg, seed: int):
 
 def _shaped(venv, cfg, step_s: float):
     """Training-only shaping, after VecMonitor: logged episode returns stay the env's own."""
+    if cfg.shaping.path_gate is not None:
+        venv = PathGate(venv, **cfg.shaping.path_gate.model_dump())
     if cfg.shaping.heading_per_s > 0:
         return HeadingShaping(venv, cfg.shaping.heading_per_s, dt_s=step_s)
     return venv
