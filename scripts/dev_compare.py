@@ -1,4 +1,5 @@
-"""Success and collision rates of policies on the dev layouts (model selection; never a
+"""Success, on-path (``eval.metrics``: a success that covered the path's free
+stretches) and collision rates of policies on the dev layouts (model selection; never a
 leaderboard suite): ``python scripts/dev_compare.py POLICY [POLICY ...] [--layouts N]``.
 
 Dev layouts: ``procedural-{medium,hard}@500000..`` (layout seeds 500000-500199, the dev
@@ -47,7 +48,8 @@ def main() -> None:
                              keep_trajectory=lambda k: False)
             ok = np.mean([r["metrics"]["success"] for r in rows])
             hit = np.mean([r["metrics"]["collisions"] > 0 for r in rows])
-            cells.append(f"{level} {ok:.2f} (collisions {hit:.2f})")
+            cells.append(f"{level} {ok:.2f} (on path {_on_path(rows):.2f}, collisions "
+                         f"{hit:.2f})")
         if paper:
             rows = run_mixed(policy, paper, max_batch=128, keep_trajectory=lambda k: False)
             by: dict[str, list[bool]] = {}
@@ -58,15 +60,21 @@ def main() -> None:
             plain = [np.mean(v) for k, v in by.items() if "~mirror" not in k]
             cells.append(f"paper variants {np.mean(rates):.2f} ({len(rates)} variants; "
                          f"mirror images {np.mean(mirror):.2f}, the others "
-                         f"{np.mean(plain):.2f})")
+                         f"{np.mean(plain):.2f}; on path {_on_path(rows):.2f})")
         if conditions:
             rows = run_mixed(policy, conditions, max_batch=128, keep_trajectory=lambda k: False)
             for kind in ("current", "pool"):
-                ok = [r["metrics"]["success"] for r in rows
-                      if variant_kind(r["scenario"]) == kind]
-                cells.append(f"{kind} {np.mean(ok):.2f} ({len(ok)} episodes)")
+                mine = [r for r in rows if variant_kind(r["scenario"]) == kind]
+                ok = [r["metrics"]["success"] for r in mine]
+                cells.append(f"{kind} {np.mean(ok):.2f} ({len(ok)} episodes; on path "
+                             f"{_on_path(mine):.2f})")
         print(f"{name}: " + ", ".join(cells) + f" [{time.perf_counter() - start:.0f} s]",
               flush=True)
+
+
+def _on_path(rows: list[dict]) -> float:
+    """The share of the episodes that succeeded on the path (``eval.metrics``)."""
+    return float(np.mean([r["metrics"]["on_path"] for r in rows]))
 
 
 def _paper_variants(perturbations: int) -> list[tuple[object, int]]:
