@@ -212,6 +212,7 @@ def evaluate(make_policy: Callable[[], Any], episodes: Sequence[tuple[Any, int, 
         out["groups"][group] = {
             "episodes": len(rows),
             "success_rate": float(np.mean([r["success"] for r in rows])),
+            "on_path_rate": float(np.mean([r["on_path"] for r in rows])),
             "collision_rate": float(np.mean([r["collisions"] > 0 for r in rows])),
             "time_s": float(np.mean([r["time_s"] for r in rows])),
             "failed": [f"{r['scenario']}#{r['seed']}" for r in rows if not r["success"]],
@@ -318,6 +319,7 @@ def tune(policy: str, episodes: Sequence[tuple[Any, int, str]], budget: int,
 def _print_groups(res: dict[str, Any]) -> None:
     for group, g in sorted(res["groups"].items()):
         print(f"{group:28s} {g['success_rate']:6.1%} of {g['episodes']:4d}  "
+              f"on path {g['on_path_rate']:6.1%}  "
               f"time {g['time_s']:6.1f} s  failed: {', '.join(g['failed'][:6])}"
               f"{' ...' if len(g['failed']) > 6 else ''}")
         if len(g["per_scenario"]) > 1:

@@ -14,7 +14,10 @@ def test_an_agent_is_scored_on_the_dev_set_but_never_tuned(tmp_path, capsys):
                  "--episodes", "1", "--out", str(out)]) == 0
     res = json.loads(out.read_text())
     assert {"procedural-easy", "table3~variants"} <= set(res["groups"])
-    assert "score" in capsys.readouterr().out
+    # on the path: a success that covered the path's free stretches (eval.metrics)
+    assert all(0.0 <= g["on_path_rate"] <= g["success_rate"] for g in res["groups"].values())
+    printed = capsys.readouterr().out
+    assert "score" in printed and "on path" in printed
     for argv in (["tune", "--policy", "ppo"],
                  ["dev", "--policy", "ppo", "--set", "cruise_speed_mps=0.2"]):
         with pytest.raises(SystemExit) as exc:
