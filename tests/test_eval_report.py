@@ -10,7 +10,8 @@ import subprocess
 import pytest
 from test_eval_support import synthetic_leaderboard
 
-from eval.report import findings, render_html, render_markdown, write_reports
+from eval.findings import findings
+from eval.report import render_html, render_markdown, write_reports
 from eval.results import read_leaderboard
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
@@ -287,7 +288,7 @@ def test_on_path_is_bold_for_the_best_policy():
 
 
 def test_findings_name_a_policy_that_leaves_the_path_and_not_one_that_follows_it():
-    from eval.report import on_path_findings
+    from eval.findings import on_path_findings
 
     # a 2 m bump passes well beyond R_s (0.8 m) of most of the path
     lb = synthetic_leaderboard(policies=("follower", "shortcut", "oracle"), agents=(),
@@ -304,7 +305,7 @@ def test_findings_name_a_policy_that_leaves_the_path_and_not_one_that_follows_it
 
 
 def test_findings_on_path_gap_threshold_and_a_scenario_gap_alone():
-    from eval.report import on_path_findings
+    from eval.findings import on_path_findings
 
     lb = synthetic_leaderboard(policies=("follower",), agents=(),
                                suites={"paper": ["table3", "pool_tracking"]},
