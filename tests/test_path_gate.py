@@ -9,6 +9,7 @@ import pytest
 from stable_baselines3.common.vec_env import VecMonitor
 
 import baselines
+from sur_gym.path import cumulative_length
 from sur_gym.sb3 import SURVecEnv
 from sur_gym.scenarios import load_scenario
 from train.config import ConfigError, load_config
@@ -20,7 +21,7 @@ LINE = np.array([(0.0, 0.0, -1.0), (10.0, 0.0, -1.0)])
 
 def segments(wps):
     """One robot's path as advance_beads takes it: [1, S, 3] starts and ends, [1, S] arcs."""
-    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(wps, axis=0), axis=1))])
+    cum = cumulative_length(wps)
     return wps[None, :-1], wps[None, 1:], cum[None, :-1], cum[-1]
 
 
@@ -112,21 +113,23 @@ def test_the_gate_takes_the_bonus_from_a_robot_that_swims_straight_to_the_target
     np.testing.assert_allclose(plain - gated, 50.0, atol=1e-3)
 
 
-def test_the_gate_keeps_the_bonus_of_a_robot_that_follows_the_path():
-    policy = baselines.make_policy("smc-apf")
-    scenario = _u_scenario(heading_at_target=False)
-    started = {"done": False}
+def _smc_apf():
+    """SMC-APF as an action function for _run, reset on its first batch of observations."""
+    policy, started = baselines.make_policy("smc-apf"), []
 
-    def follow(obs):
-        if not started["done"]:
+    def act(obs):
+        if not started:
             policy.reset(obs)
-            started["done"] = True
+            started.append(True)
         return policy.act(obs).astype(np.float32)
 
-    plain, _ = _run(scenario, follow, gate=False)
-    started["done"] = False
-    policy = baselines.make_policy("smc-apf")
-    gated, venv = _run(scenario, follow, gate=True)
+    return act
+
+
+def test_the_gate_keeps_the_bonus_of_a_robot_that_follows_the_path():
+    scenario = _u_scenario(heading_at_target=False)
+    plain, _ = _run(scenario, _smc_apf(), gate=False)
+    gated, venv = _run(scenario, _smc_apf(), gate=True)
     assert plain.min() > 50.0 and venv.gated == 0
     np.testing.assert_allclose(gated, plain)
 

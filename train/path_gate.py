@@ -20,15 +20,8 @@ from __future__ import annotations
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
+from sur_gym.path import cumulative_length
 from sur_gym.sb3 import SURVecEnv
-
-
-def _base(venv) -> SURVecEnv:
-    while not isinstance(venv, SURVecEnv):
-        if not hasattr(venv, "venv"):
-            raise TypeError("path_gate needs a SURVecEnv below it")
-        venv = venv.venv
-    return venv
 
 
 def advance_beads(bead_m: np.ndarray, position_m: np.ndarray, start_m: np.ndarray,
@@ -69,7 +62,9 @@ class PathGate(VecEnvWrapper):
             raise ValueError("path_gate: window_m, radius_m and end_tolerance_m must be > 0")
         self.window_m, self.radius_m = float(window_m), float(radius_m)
         self.end_tolerance_m = float(end_tolerance_m)
-        self.base = _base(venv)
+        self.base = venv.unwrapped  # SB3's innermost env: the vector env's own infos
+        if not isinstance(self.base, SURVecEnv):
+            raise TypeError(f"path_gate needs a SURVecEnv below it, got {type(self.base)}")
         self.gated = 0
         self.episodes = 0
 
@@ -85,7 +80,7 @@ class PathGate(VecEnvWrapper):
                 self.end = np.concatenate([self.end, pad], axis=1)
                 self.arc0 = np.concatenate([self.arc0, np.full((self.num_envs, grow), np.inf)],
                                            axis=1)
-            cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(wps, axis=0), axis=1))])
+            cum = cumulative_length(wps)
             self.start[i], self.end[i], self.arc0[i] = 0.0, 0.0, np.inf
             self.start[i, :n], self.end[i, :n], self.arc0[i, :n] = wps[:-1], wps[1:], cum[:-1]
             self.length[i] = cum[-1]
