@@ -1,6 +1,7 @@
 """Test policies for the eval tests, importable as ``test_eval_support:ConstantPolicy``
 (pytest puts ``tests/`` on ``sys.path``; spawned pool workers inherit it, Ray workers get
-it through ``PYTHONPATH``), and synthetic trajectories with known metrics."""
+it through ``PYTHONPATH``), synthetic trajectories with known metrics, and a check that
+two policies act alike along one episode."""
 
 from __future__ import annotations
 
@@ -122,3 +123,20 @@ def synthetic_leaderboard(policies=("smc-apf", "test-agent"), agents=("test-agen
                        suites=suites, policies=list(policies), agents_note="synthetic agents",
                        results=results, meta=collect({"workers": 1, "backend": "local"},
                                                      wall_time_s=1.0))
+
+
+def assert_act_alike(a: Policy, b: Policy, env_id: str, steps: int,
+                     scenario: str = "table3") -> None:
+    """``a`` and ``b`` give the same actions (to 1e-5) along ``steps`` steps of one episode
+    (seed 0) that ``a`` drives."""
+    import gymnasium as gym
+
+    env = gym.make(env_id, scenario=scenario)
+    obs, _ = env.reset(seed=0)
+    a.reset(obs[None])
+    b.reset(obs[None])
+    for _ in range(steps):
+        action = a.act(obs[None])
+        np.testing.assert_allclose(action, b.act(obs[None]), atol=1e-5)
+        obs, *_ = env.step(action[0])
+

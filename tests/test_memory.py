@@ -2,6 +2,7 @@
 
 import numpy as np
 import torch
+from test_eval_support import assert_act_alike
 
 from policies.memory import FEATURES_PER_POINT, EchoMemoryFeatures
 from sur_gym.sb3 import SURVecEnv
@@ -98,8 +99,6 @@ def test_a_run_with_echo_memory_exports_agents_that_keep_their_map(tmp_path):
     (card / agent_io.json) and give the same actions on an episode."""
     import json
 
-    import gymnasium as gym
-
     from policies.agents import load_agent_dir, load_agent_file
     from train.cli import main as train_main
 
@@ -119,14 +118,7 @@ SUR-Obstacles-v1:
     folder = load_agent_dir(run / "export")
     zipped = load_agent_file(run / "final_model.zip", trust=True)
     assert folder.memory.points == zipped.memory.points == 2
-    env = gym.make("SUR-Obstacles-v0", scenario="table3")
-    obs, _ = env.reset(seed=0)
-    folder.reset(obs[None])
-    zipped.reset(obs[None])
-    for _ in range(50):
-        action = folder.act(obs[None])
-        np.testing.assert_allclose(action, zipped.act(obs[None]), atol=1e-5)
-        obs, *_ = env.step(action[0])
+    assert_act_alike(folder, zipped, "SUR-Obstacles-v0", 50)
 
 
 def test_multi_robot_training_refuses_what_it_does_not_support(tmp_path):

@@ -7,6 +7,7 @@ import shutil
 
 import numpy as np
 import pytest
+from test_eval_support import assert_act_alike
 
 from policies.agents import SB3Policy, load_agent_dir, load_agent_file
 from sur_gym.sb3 import SURVecEnv
@@ -222,7 +223,6 @@ def test_resume_continues_the_step_count_and_the_exported_agent_loads(run, tmp_p
 def test_a_recurrent_run_with_memory_and_a_residual_exports_agents_that_agree(tmp_path):
     """echo_memory and residual only add inputs (and correct the action): a ppo_lstm run
     with both exports a folder and a trusted zip that rebuild them and act alike."""
-    import gymnasium as gym
 
     tiny_config(tmp_path, "  echo_memory: 2\n  residual: {base: pid, scale: 0.5}\n")
     assert train(tmp_path, "--timesteps", "128", "--eval-freq", "1000000") == 0
@@ -231,11 +231,4 @@ def test_a_recurrent_run_with_memory_and_a_residual_exports_agents_that_agree(tm
     zipped = load_agent_file(seed0 / "final_model.zip", trust=True)
     for agent in (folder, zipped):
         assert agent.memory.points == 2 and agent.residual is not None
-    env = gym.make("SUR-Obstacles-v1", scenario="table3")
-    obs, _ = env.reset(seed=0)
-    folder.reset(obs[None])
-    zipped.reset(obs[None])
-    for _ in range(30):
-        action = folder.act(obs[None])
-        np.testing.assert_allclose(action, zipped.act(obs[None]), atol=1e-5)
-        obs, *_ = env.step(action[0])
+    assert_act_alike(folder, zipped, "SUR-Obstacles-v1", 30)
