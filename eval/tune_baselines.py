@@ -56,8 +56,9 @@ import baselines
 from baselines.base import replace_path
 from baselines.vertical import VerticalConfig
 from eval.atomic import atomic_write
-from eval.rollout import run_mixed
+from eval.rollout import ENV_ID, run_mixed
 from eval.suites import DEV_EPISODE_SEED, DEV_LAYOUT_SEEDS, DEV_SUITE, available_suites, load_suite
+from sur_gym.registration import ENV_IDS
 from sur_gym.scenarios import SHIPPED_SCENARIOS, Scenario, load_scenario
 from sur_gym.scenarios.schema import PoolBounds
 from sur_gym.scenarios.variants import mirrored, perturbed, resized_pool, shifted, with_current
@@ -198,11 +199,11 @@ def test_episodes(episodes: int = 10) -> list[tuple[Any, int, str]]:
 
 # ----- evaluating a policy -------------------------------------------------------------------
 def evaluate(make_policy: Callable[[], Any], episodes: Sequence[tuple[Any, int, str]],
-             max_batch: int = 256) -> dict[str, Any]:
+             max_batch: int = 256, env_id: str = ENV_ID) -> dict[str, Any]:
     """Success rate, mean time and the failed episodes per group, and the score."""
     policy = make_policy()
     results = run_mixed(policy, [(s, seed) for s, seed, _ in episodes],
-                        max_batch=max_batch, keep_trajectory=lambda k: False)
+                        max_batch=max_batch, keep_trajectory=lambda k: False, env_id=env_id)
     groups: dict[str, list[dict]] = {}
     for (_, seed, group), res in zip(episodes, results, strict=True):
         groups.setdefault(group, []).append(res["metrics"] | {"seed": seed,
@@ -285,10 +286,11 @@ def default_config(policy: str) -> Any:
 
 
 def tune(policy: str, episodes: Sequence[tuple[Any, int, str]], budget: int,
-         log: Callable[[str], None] = print) -> dict[str, Any]:
+         log: Callable[[str], None] = print, env_id: str = ENV_ID) -> dict[str, Any]:
     """Coordinate search (see the module docstring) of at most ``budget`` evaluations."""
     config = default_config(policy)
-    best = evaluate(lambda: baselines.make_policy(policy, config=config), episodes)
+    best = evaluate(lambda: baselines.make_policy(policy, config=config), episodes,
+                    env_id=env_id)
     history = [{"changes": {}, "score": best["score"]}]
     log(f"start: score {best['score']:.4f}")
     used = 1
@@ -303,7 +305,7 @@ def tune(policy: str, episodes: Sequence[tuple[Any, int, str]], budget: int,
                 continue
             seen.add(trial)
             res = evaluate(lambda trial=trial: baselines.make_policy(policy, config=trial),
-                           episodes)
+                           episodes, env_id=env_id)
             used += 1
             history.append({"changes": {path: value}, "score": res["score"]})
             log(f"{path} = {value}: score {res['score']:.4f} (best {best['score']:.4f})")
@@ -347,6 +349,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                     help="override a config field (dotted path, Python literal), dev/test")
     ap.add_argument("--out", help="write the result as JSON")
+    ap.add_argument("--env-id", choices=ENV_IDS, default=ENV_ID,
+                    help="the env version the episodes run on (default: %(default)s)")
     args = ap.parse_args(argv)
     if args.policy not in baselines.known_policies():  # an agent: dev/test only, as shipped
         from policies import load_policy
@@ -372,16 +376,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     warnings.filterwarnings("ignore", module="sur_gym.ideal")  # layouts without a passage
     start = time.perf_counter()
     if args.command == "test":
-        res = evaluate(make, test_episodes(args.episodes))
+        res = evaluate(make, test_episodes(args.episodes), env_id=args.env_id)
         _print_groups(res)
     else:
         eps = dev_episodes(args.layouts, args.perturbations, args.episodes, args.mirrored,
                            args.conditions)
         if args.command == "dev":
-            res = evaluate(make, eps)
+            res = evaluate(make, eps, env_id=args.env_id)
             _print_groups(res)
         else:
-            res = tune(args.policy, eps, args.budget)
+            res = tune(args.policy, eps, args.budget, env_id=args.env_id)
             print(json.dumps(res["chosen"], indent=1, default=repr))
             _print_groups(res["best"])
     res["wall_s"] = time.perf_counter() - start

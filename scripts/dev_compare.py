@@ -19,9 +19,10 @@ import time
 
 import numpy as np
 
-from eval.rollout import run_mixed
+from eval.rollout import ENV_ID, run_mixed
 from eval.tune_baselines import dev_episodes, variant_kind
 from policies import load_policy
+from sur_gym.registration import ENV_IDS
 
 DEV_SEED = 90000
 
@@ -35,23 +36,28 @@ def main() -> None:
                     help="add the paper variants with K dev perturbations")
     ap.add_argument("--conditions", action="store_true",
                     help="add the paper scenarios' mirror images in the dev currents and pools")
+    ap.add_argument("--env-id", choices=ENV_IDS, default=ENV_ID)
     args = ap.parse_args()
     paper = _paper_variants(args.paper) if args.paper else []
     conditions = _condition_variants() if args.conditions else []
     for name in args.policies:
         policy = load_policy(name, trust=True)
+
+        def run(episodes, policy=policy):
+            return run_mixed(policy, episodes, max_batch=128, keep_trajectory=lambda k: False,
+                             env_id=args.env_id)
+
         start = time.perf_counter()
         cells = []
         for level in args.levels.split(","):
             layouts = [f"procedural-{level}@{500000 + k}" for k in range(args.layouts)]
-            rows = run_mixed(policy, [(sc, DEV_SEED) for sc in layouts], max_batch=128,
-                             keep_trajectory=lambda k: False)
+            rows = run([(sc, DEV_SEED) for sc in layouts])
             ok = np.mean([r["metrics"]["success"] for r in rows])
             hit = np.mean([r["metrics"]["collisions"] > 0 for r in rows])
             cells.append(f"{level} {ok:.2f} (on path {_on_path(rows):.2f}, collisions "
                          f"{hit:.2f})")
         if paper:
-            rows = run_mixed(policy, paper, max_batch=128, keep_trajectory=lambda k: False)
+            rows = run(paper)
             by: dict[str, list[bool]] = {}
             for r in rows:
                 by.setdefault(r["scenario"], []).append(bool(r["metrics"]["success"]))
@@ -62,7 +68,7 @@ def main() -> None:
                          f"mirror images {np.mean(mirror):.2f}, the others "
                          f"{np.mean(plain):.2f}; on path {_on_path(rows):.2f})")
         if conditions:
-            rows = run_mixed(policy, conditions, max_batch=128, keep_trajectory=lambda k: False)
+            rows = run(conditions)
             for kind in ("current", "pool"):
                 mine = [r for r in rows if variant_kind(r["scenario"]) == kind]
                 ok = [r["metrics"]["success"] for r in mine]

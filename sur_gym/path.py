@@ -6,6 +6,11 @@ A robot's path is ``waypoints [max_waypoints, 3]`` with a count and the cumulati
 length at each waypoint. The projection keeps a per-robot segment index that only moves
 forward (searching a short window ahead), so a path that doubles back on itself is
 followed in order instead of jumping to a later, nearer segment.
+
+SUR-Obstacles-v2 tracks the path continuously instead (:func:`track`): the path point
+moves at most ``TRACK_SPEED_MPS`` of arc per second to the nearest point of that arc
+window, so it follows the robot's local nearest point and cannot jump across a bend to a
+later leg that the robot swam straight towards.
 """
 
 from __future__ import annotations
@@ -16,6 +21,9 @@ import numba
 import numpy as np
 
 SEARCH_WINDOW = 3  # segments ahead of the current one considered by the projection
+#: fastest the continuously tracked path point moves along the path (m of arc per s):
+#: about 3x the robot's top speed, so it keeps up with a robot on the path
+TRACK_SPEED_MPS = 1.0
 
 
 def cumulative_length(waypoints: np.ndarray) -> np.ndarray:
@@ -45,6 +53,43 @@ def project(px, py, pz, wps, cum, n_wp, seg_hint, out):
             out[0], out[1], out[2] = cx, cy, cz
             out[3], out[4], out[5] = dx / ln, dy / ln, dz / ln
             out[6] = cum[k] + s * math.sqrt(l2)
+    out[7] = math.sqrt(best_d2)
+    return best_seg
+
+
+@numba.njit(cache=True)
+def track(px, py, pz, wps, cum, n_wp, s_old, window_m, out):
+    """The nearest point to (px, py, pz) among the path points of arc length within
+    ``window_m`` of ``s_old``; writes ``out`` as :func:`project` does and returns the
+    index of the segment it lies on."""
+    lo = max(0.0, s_old - window_m)
+    hi = min(cum[n_wp - 1], s_old + window_m)
+    best_d2 = np.inf
+    best_seg = 0
+    for k in range(n_wp - 1):
+        if cum[k + 1] < lo:
+            continue
+        if cum[k] > hi:
+            break
+        x0, y0, z0 = wps[k, 0], wps[k, 1], wps[k, 2]
+        dx, dy, dz = wps[k + 1, 0] - x0, wps[k + 1, 1] - y0, wps[k + 1, 2] - z0
+        ln = cum[k + 1] - cum[k]
+        if ln > 0:
+            s = ((px - x0) * dx + (py - y0) * dy + (pz - z0) * dz) / (ln * ln)
+            # the part of this segment inside the window, as fractions of it
+            s = min((hi - cum[k]) / ln, max((lo - cum[k]) / ln, s))
+            s = min(1.0, max(0.0, s))
+        else:
+            s = 0.0
+        cx, cy, cz = x0 + s * dx, y0 + s * dy, z0 + s * dz
+        d2 = (px - cx) ** 2 + (py - cy) ** 2 + (pz - cz) ** 2
+        if d2 < best_d2 - 1e-12:
+            best_d2 = d2
+            best_seg = k
+            inv = 1.0 / ln if ln > 0 else 1.0
+            out[0], out[1], out[2] = cx, cy, cz
+            out[3], out[4], out[5] = dx * inv, dy * inv, dz * inv
+            out[6] = cum[k] + s * ln
     out[7] = math.sqrt(best_d2)
     return best_seg
 

@@ -4,15 +4,22 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-#: env id -> the reward function it uses (sur_gym.reward.REWARD_FUNCTIONS); the versions
-#: share dynamics, sensor, observations and scenarios (docs/environment.md, Version History)
-ENV_REWARDS = {"SUR-Obstacles-v0": "v0", "SUR-Obstacles-v1": "v1"}
-ENV_IDS = tuple(ENV_REWARDS)
-LATEST_ENV_ID = ENV_IDS[-1]
+#: env id -> the task settings that make the version (sur_gym.task.TaskConfig fields: the
+#: reward function, sur_gym.reward.REWARD_FUNCTIONS, and the path tracking); the versions
+#: share dynamics, sensor, observation layout and scenarios (docs/environment.md, Version
+#: History)
+ENV_VERSIONS = {
+    "SUR-Obstacles-v0": {"reward": "v0"},
+    "SUR-Obstacles-v1": {"reward": "v1"},
+    "SUR-Obstacles-v2": {"reward": "v1", "path_tracking": "continuous"},
+}
+ENV_IDS = tuple(ENV_VERSIONS)
+#: the version sur-train, sur-eval and sur-bench use unless told otherwise
+LATEST_ENV_ID = "SUR-Obstacles-v1"
 
 
 def register_envs() -> None:
-    for env_id, reward in ENV_REWARDS.items():
+    for env_id, version in ENV_VERSIONS.items():
         if env_id in gym.registry:
             continue
         gym.register(
@@ -21,5 +28,5 @@ def register_envs() -> None:
             vector_entry_point="sur_gym.envs.sur_obstacles_v0:SURObstaclesVectorEnv",
             # episodes end by the scenario's own time limit (truncated inside the env)
             max_episode_steps=None,
-            kwargs={"reward": reward},
+            kwargs=dict(version),
         )

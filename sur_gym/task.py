@@ -25,6 +25,7 @@ MAX_INTEGRATION_STEP_S = 0.2  # dt_s / substeps: twice the default, RK4 stays ac
 MAX_LOOKAHEAD_M = 100.0
 MAX_BAND_M = 10.0  # safety band and cost margin, hull-surface clearances
 MAX_REWARD_WEIGHT = 1e6
+PATH_TRACKING = ("nearest", "continuous")  # the kernel's ids: sur_gym.world.TRACKING_IDS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,6 +42,10 @@ class TaskConfig:
     cost_margin_m: float = 0.05  # clearance below which info["cost"] is 1
     reward_weights: Mapping[str, float] | None = None
     reward: str = "v0"  # a key of sur_gym.reward.REWARD_FUNCTIONS
+    # how the path point (observation, progress, tracking error) is found: "nearest" (v0,
+    # v1) or "continuous" (v2: it moves along the path, and the target counts only once
+    # it is at the path's end; sur_gym.path.track)
+    path_tracking: str = "nearest"
 
     def __post_init__(self):
         checks = FieldChecks()
@@ -62,6 +67,9 @@ class TaskConfig:
         if not isinstance(self.reward, str) or self.reward not in REWARD_FUNCTIONS:
             checks.add(f"reward: unknown reward {self.reward!r}; known: "
                        f"{sorted(REWARD_FUNCTIONS)}")
+        if self.path_tracking not in PATH_TRACKING:
+            checks.add(f"path_tracking: unknown path tracking {self.path_tracking!r}; known: "
+                       f"{list(PATH_TRACKING)}")
         overrides = self.reward_weights if self.reward_weights is not None else {}
         if not isinstance(overrides, Mapping):
             checks.add(f"reward_weights: must be a mapping term -> weight, got {overrides!r}")

@@ -90,8 +90,19 @@ assert [_LAYOUT[k].start for k in ("lookahead_body_m", "path_tangent_body", "tar
 METRICS = ("time_s", "path_distance_m", "along_track_m", "min_clearance_m", "cost", "reward")
 M_TIME, M_PATH_DIST, M_ALONG, M_CLEARANCE, M_COST, M_REWARD = range(len(METRICS))
 
-# scalar settings packed for the kernel (K_REWARD: the kernel id of the reward function)
-K_DT, K_SUBSTEPS, K_HULL, K_LOOKAHEAD, K_SAFETY_BAND, K_REWARD, K_COST_MARGIN = range(7)
+# scalar settings packed for the kernel (K_REWARD: the kernel id of the reward function;
+# K_TRACKING: how the path point is found, one of the TRACKING_* ids)
+(K_DT, K_SUBSTEPS, K_HULL, K_LOOKAHEAD, K_SAFETY_BAND, K_REWARD, K_COST_MARGIN,
+ K_TRACKING) = range(8)
+#: the nearest point in a window of segments (v0, v1; sur_gym.path.project)
+TRACKING_NEAREST_ID = 0
+#: the continuously tracked path point (v2; sur_gym.path.track); the target counts only
+#: once that point is at the end of the path
+TRACKING_CONTINUOUS_ID = 1
+TRACKING_IDS = {"nearest": TRACKING_NEAREST_ID, "continuous": TRACKING_CONTINUOUS_ID}
+#: under continuous tracking, how close to the path's end (m of arc, in target radii)
+#: the path point must be for the target to count
+END_OF_PATH_RADII = 2.0
 
 # Per-robot scalars live in one float table [n_robots, TABLE_SIZE] and one int table
 # [n_robots, ITABLE_SIZE]: few kernel arguments keep numba's call overhead small (it
@@ -150,6 +161,7 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
     dt = settings[K_DT]
     hull = settings[K_HULL]
     reward_id = int(settings[K_REWARD])
+    continuous = int(settings[K_TRACKING]) == TRACKING_CONTINUOUS_ID
     max_obs = obst.shape[1]
     centers = np.empty((max(max_obs, 1), 3))
     peers = np.empty((n, 3))
@@ -205,7 +217,12 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
             row[T_SENSOR_NEXT] = sensor.next_sample_time(sonar, t_i, row[T_SENSOR_NEXT])
         # path projection and guidance points
         s_old = row[T_S_ALONG]
-        irow[I_SEG] = path.project(px, py, pz, wps[i], cum[i], n_wp_i, irow[I_SEG], proj)
+        if continuous and with_reward[i]:  # (a fresh robot's first point is the nearest)
+            irow[I_SEG] = path.track(px, py, pz, wps[i], cum[i], n_wp_i, s_old,
+                                     path.TRACK_SPEED_MPS * dt, proj)
+        else:
+            irow[I_SEG] = path.project(px, py, pz, wps[i], cum[i], n_wp_i, irow[I_SEG],
+                                       proj)
         s_new = proj[6]
         path.point_at(wps[i], cum[i], n_wp_i, s_new + settings[K_LOOKAHEAD], ahead)
         row[T_S_ALONG] = s_new
@@ -242,6 +259,8 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
         m[M_COST] = 1.0 if clearance < settings[K_COST_MARGIN] else 0.0
         collision = clearance < 0.0
         reached = (target_dist < row[T_TARGET_RADIUS]) and not collision
+        if continuous:  # the target counts at the end of the path only
+            reached = reached and total - s_new <= END_OF_PATH_RADII * row[T_TARGET_RADIUS]
         terminated = collision or reached
         truncated = (not terminated) and t_i >= row[T_TIME_LIMIT] - 1e-9
         flags[i, F_COLLISION] = collision
@@ -344,7 +363,8 @@ class World:
         settings = {K_DT: task.dt_s, K_SUBSTEPS: task.substeps, K_HULL: params.hull_radius_m,
                     K_LOOKAHEAD: task.lookahead_m, K_SAFETY_BAND: task.safety_band_m,
                     K_REWARD: self.reward_function.kernel_id,
-                    K_COST_MARGIN: task.cost_margin_m}
+                    K_COST_MARGIN: task.cost_margin_m,
+                    K_TRACKING: TRACKING_IDS[task.path_tracking]}
         self.settings = np.array([settings[k] for k in range(len(settings))], dtype=float)
         self.dt_s = task.dt_s
         n, nb = self.n, self.sensor.n_beams

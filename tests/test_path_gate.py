@@ -67,7 +67,7 @@ def test_the_bead_never_moves_back():
     assert bead_after(LINE, forth_and_back) == pytest.approx(along(LINE)[119, 0])
 
 
-def _u_scenario(heading_at_target: bool):
+def u_scenario(heading_at_target: bool):
     """pool_tracking (a U whose target lies 1.4 m from the start), its robot started
     nose on the target (a full-surge robot then swims straight there) or along its path."""
     scenario = load_scenario("pool_tracking")
@@ -103,7 +103,7 @@ def test_the_gate_takes_the_bonus_from_a_robot_that_swims_straight_to_the_target
         a[:, 0] = 1.0
         return a
 
-    scenario = _u_scenario(heading_at_target=True)
+    scenario = u_scenario(heading_at_target=True)
     plain, _ = _run(scenario, full_ahead, gate=False)
     gated, venv = _run(scenario, full_ahead, gate=True)
     assert plain.min() > 50.0  # it reached the target: the env paid the bonus
@@ -127,7 +127,7 @@ def _smc_apf():
 
 
 def test_the_gate_keeps_the_bonus_of_a_robot_that_follows_the_path():
-    scenario = _u_scenario(heading_at_target=False)
+    scenario = u_scenario(heading_at_target=False)
     plain, _ = _run(scenario, _smc_apf(), gate=False)
     gated, venv = _run(scenario, _smc_apf(), gate=True)
     assert plain.min() > 50.0 and venv.gated == 0

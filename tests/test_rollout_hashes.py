@@ -122,6 +122,7 @@ def multi_hash(policy_name: str) -> str:
 CASES = {
     **{f"vector/{p}": (vector_hash, p) for p in POLICIES},
     "vector-v1/smc-apf": (lambda p: vector_hash(p, "SUR-Obstacles-v1"), "smc-apf"),
+    "vector-v2/smc-apf": (lambda p: vector_hash(p, "SUR-Obstacles-v2"), "smc-apf"),
     **{f"single/{p}": (single_hash, p) for p in ("smc-apf", "ppo", "sac-residual")},
     **{f"multi/{p}": (multi_hash, p) for p in ("smc-apf", "ppo-multi")},
 }

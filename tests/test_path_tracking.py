@@ -1,0 +1,111 @@
+"""SUR-Obstacles-v2's continuous path tracking (sur_gym.path.track): the path point
+follows the robot along the path and cannot jump across a bend, and the target counts
+only once that point is at the path's end."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from test_path_gate import U_PATH, along, u_scenario
+
+import baselines
+import sur_gym  # noqa: F401  (registers the ids)
+from sur_gym.path import TRACK_SPEED_MPS, cumulative_length, project, track
+from sur_gym.task import TaskConfig
+
+DT_S = 0.1
+WINDOW_M = TRACK_SPEED_MPS * DT_S
+
+
+def tracked(wps, positions, window_m=WINDOW_M):
+    """Arc length of the tracked point after each position (started at the path's start)."""
+    cum = cumulative_length(wps)
+    out, s = np.empty(8), 0.0
+    arcs = []
+    for p in positions:
+        track(*p, wps, cum, len(wps), s, window_m, out)
+        s = out[6]
+        arcs.append(s)
+    return np.array(arcs), out
+
+
+def test_the_tracked_point_follows_a_robot_along_the_path():
+    positions = along(U_PATH, step_m=0.02)
+    arcs, out = tracked(U_PATH, positions)
+    exact = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(positions, axis=0),
+                                                            axis=1))])
+    np.testing.assert_allclose(arcs, exact, atol=1e-9)
+    assert out[7] == pytest.approx(0.0, abs=1e-12)
+    np.testing.assert_allclose(out[3:6], [-1.0, 0.0, 0.0])  # the last leg's tangent
+
+
+def test_the_tracked_point_stays_on_the_first_leg_of_a_shortcut_across_a_u():
+    shortcut = along(np.array([U_PATH[0], U_PATH[-1]]), step_m=0.02)
+    arcs, _ = tracked(U_PATH, shortcut)
+    assert arcs.max() < 0.05  # the nearest point of the first leg: its start
+    # the nearest point in a window of segments (v0, v1) jumps to the last leg
+    cum = cumulative_length(U_PATH)
+    out = np.empty(8)
+    seg = 0
+    for p in shortcut:
+        seg = project(*p, U_PATH, cum, len(U_PATH), seg, out)
+    assert out[6] == pytest.approx(cum[-1])
+
+
+def test_the_tracked_point_moves_at_most_its_window_per_step():
+    line = np.array([(0.0, 0.0, -1.0), (10.0, 0.0, -1.0)])
+    far_ahead = np.tile([(5.0, 0.0, -1.0)], (10, 1))
+    arcs, _ = tracked(line, far_ahead)
+    np.testing.assert_allclose(arcs, WINDOW_M * np.arange(1, 11))
+
+
+def _episode(env_id, scenario, act):
+    """(reached, terminated, steps) of one single-env episode."""
+    env = gym.make(env_id, scenario=scenario)
+    obs, info = env.reset(seed=5)
+    policy_reset = getattr(act, "reset", None)
+    if policy_reset:
+        policy_reset(obs[None], [info], [env.unwrapped.scenario])
+    reached, steps = False, 0
+    while steps < 2000:
+        obs, _, terminated, truncated, info = env.step(act(obs))
+        reached |= info["reached"]
+        steps += 1
+        if terminated or truncated:
+            break
+    env.close()
+    return reached, terminated, steps
+
+
+def full_ahead(obs):
+    return np.array([1.0, 0.0, 0.0], np.float32)
+
+
+def test_a_robot_that_swims_straight_to_the_target_has_not_reached_it_in_v2():
+    scenario = u_scenario(heading_at_target=True)
+    reached_v1, terminated_v1, _ = _episode("SUR-Obstacles-v1", scenario, full_ahead)
+    assert reached_v1 and terminated_v1
+    reached_v2, _, _ = _episode("SUR-Obstacles-v2", scenario, full_ahead)
+    assert not reached_v2  # it swam on through the target into the pool's wall
+
+
+class _SmcApf:
+    def __init__(self):
+        self.policy = baselines.make_policy("smc-apf")
+
+    def reset(self, obs, infos, scenarios):
+        self.policy.reset(obs, infos, scenarios)
+
+    def __call__(self, obs):
+        return self.policy.act(obs[None])[0].astype(np.float32)
+
+
+@pytest.mark.parametrize("env_id", ["SUR-Obstacles-v1", "SUR-Obstacles-v2"])
+def test_a_robot_that_follows_the_path_reaches_the_target_in_both(env_id):
+    reached, terminated, steps = _episode(env_id, u_scenario(heading_at_target=False),
+                                          _SmcApf())
+    assert reached and terminated and steps * DT_S < 60.0
+
+
+def test_an_unknown_path_tracking_is_refused():
+    with pytest.raises(ValueError, match="path_tracking: unknown path tracking 'jumpy'"):
+        TaskConfig(path_tracking="jumpy")
