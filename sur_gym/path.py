@@ -7,10 +7,13 @@ length at each waypoint. The projection keeps a per-robot segment index that onl
 forward (searching a short window ahead), so a path that doubles back on itself is
 followed in order instead of jumping to a later, nearer segment.
 
-SUR-Obstacles-v2 tracks the path continuously instead (:func:`track`): the path point
-moves at most ``TRACK_SPEED_MPS`` of arc per second to the nearest point of that arc
-window, so it follows the robot's local nearest point and cannot jump across a bend to a
-later leg that the robot swam straight towards.
+SUR-Obstacles-v2 bounds the search by arc length and by distance instead (:func:`track`):
+each step the path point moves to the nearest point within ``TRACK_SPEED_MPS`` x dt of
+arc of it, or jumps up to ``TRACK_AHEAD_M`` ahead to a nearer point within
+``TRACK_CAPTURE_M`` of the robot. The jump lets it cross to the next leg on the inside of
+a corner (the two near points there lie twice the robot's offset apart); the two bounds
+keep it from crossing a bend to a later leg that the robot swam straight towards, and
+from running down the path after a robot that has left it.
 """
 
 from __future__ import annotations
@@ -21,9 +24,14 @@ import numba
 import numpy as np
 
 SEARCH_WINDOW = 3  # segments ahead of the current one considered by the projection
-#: fastest the continuously tracked path point moves along the path (m of arc per s):
-#: about 3x the robot's top speed, so it keeps up with a robot on the path
+#: how fast the tracked path point (v2) follows its nearest point along the path (m of
+#: arc per s): about 3x the robot's top speed
 TRACK_SPEED_MPS = 1.0
+#: how far ahead the tracked path point (v2) may jump in one step (m of arc), and how near
+#: the robot the point it jumps to must be (m): a 1 m offset on the inside of a corner
+#: (the two near points 2 m of arc apart), more than an avoidance swerve
+TRACK_AHEAD_M = 2.0
+TRACK_CAPTURE_M = 1.0
 
 
 def cumulative_length(waypoints: np.ndarray) -> np.ndarray:
@@ -58,14 +66,10 @@ def project(px, py, pz, wps, cum, n_wp, seg_hint, out):
 
 
 @numba.njit(cache=True)
-def track(px, py, pz, wps, cum, n_wp, s_old, window_m, out):
-    """The nearest point to (px, py, pz) among the path points of arc length within
-    ``window_m`` of ``s_old``; writes ``out`` as :func:`project` does and returns the
-    index of the segment it lies on."""
-    lo = max(0.0, s_old - window_m)
-    hi = min(cum[n_wp - 1], s_old + window_m)
-    best_d2 = np.inf
-    best_seg = 0
+def _nearest_in(px, py, pz, wps, cum, n_wp, lo, hi):
+    """The nearest point to (px, py, pz) among the path points of arc length in [lo, hi]:
+    ``(segment, squared distance, x, y, z, tangent x, y, z, arc length)``."""
+    best = (0, np.inf, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, lo)
     for k in range(n_wp - 1):
         if cum[k + 1] < lo:
             continue
@@ -74,24 +78,42 @@ def track(px, py, pz, wps, cum, n_wp, s_old, window_m, out):
         x0, y0, z0 = wps[k, 0], wps[k, 1], wps[k, 2]
         dx, dy, dz = wps[k + 1, 0] - x0, wps[k + 1, 1] - y0, wps[k + 1, 2] - z0
         ln = cum[k + 1] - cum[k]
+        f = 0.0
         if ln > 0:
-            s = ((px - x0) * dx + (py - y0) * dy + (pz - z0) * dz) / (ln * ln)
-            # the part of this segment inside the window, as fractions of it
-            s = min((hi - cum[k]) / ln, max((lo - cum[k]) / ln, s))
-            s = min(1.0, max(0.0, s))
-        else:
-            s = 0.0
-        cx, cy, cz = x0 + s * dx, y0 + s * dy, z0 + s * dz
+            f = ((px - x0) * dx + (py - y0) * dy + (pz - z0) * dz) / (ln * ln)
+            # the part of this segment inside [lo, hi], as fractions of it
+            f = min(1.0, max(0.0, min((hi - cum[k]) / ln, max((lo - cum[k]) / ln, f))))
+        cx, cy, cz = x0 + f * dx, y0 + f * dy, z0 + f * dz
         d2 = (px - cx) ** 2 + (py - cy) ** 2 + (pz - cz) ** 2
-        if d2 < best_d2 - 1e-12:
-            best_d2 = d2
-            best_seg = k
+        if d2 < best[1] - 1e-12:
             inv = 1.0 / ln if ln > 0 else 1.0
-            out[0], out[1], out[2] = cx, cy, cz
-            out[3], out[4], out[5] = dx * inv, dy * inv, dz * inv
-            out[6] = cum[k] + s * ln
-    out[7] = math.sqrt(best_d2)
-    return best_seg
+            best = (k, d2, cx, cy, cz, dx * inv, dy * inv, dz * inv, cum[k] + f * ln)
+    return best
+
+
+@numba.njit(cache=True)
+def track(px, py, pz, wps, cum, n_wp, s_old, step_m, ahead_m, capture_m, excused, out):
+    """The path point of a robot at (px, py, pz) whose last one was at arc length
+    ``s_old``. It moves to the nearest point within ``step_m`` of arc of it while the
+    robot is within ``capture_m`` of it or ``excused`` (an obstacle near: avoidance leaves
+    the path), and stays put otherwise; either way it jumps instead to a nearer point up
+    to ``ahead_m`` further along if that one is within ``capture_m`` of the robot. Writes
+    ``out`` as :func:`project` does and returns the index of the segment it lies on."""
+    total = cum[n_wp - 1]
+    best = _nearest_in(px, py, pz, wps, cum, n_wp, s_old, s_old)
+    if excused or best[1] <= capture_m * capture_m:
+        best = _nearest_in(px, py, pz, wps, cum, n_wp, max(0.0, s_old - step_m),
+                           min(total, s_old + step_m))
+    if s_old + step_m < total:
+        far = _nearest_in(px, py, pz, wps, cum, n_wp, s_old + step_m,
+                          min(total, s_old + ahead_m))
+        if far[1] <= capture_m * capture_m and far[1] < best[1] - 1e-12:
+            best = far
+    out[0], out[1], out[2] = best[2], best[3], best[4]
+    out[3], out[4], out[5] = best[5], best[6], best[7]
+    out[6] = best[8]
+    out[7] = math.sqrt(best[1])
+    return best[0]
 
 
 @numba.njit(cache=True)

@@ -11,7 +11,7 @@ import gymnasium as gym
 ENV_VERSIONS = {
     "SUR-Obstacles-v0": {"reward": "v0"},
     "SUR-Obstacles-v1": {"reward": "v1"},
-    "SUR-Obstacles-v2": {"reward": "v1", "path_tracking": "continuous"},
+    "SUR-Obstacles-v2": {"reward": "v1", "path_tracking": "tracked"},
 }
 ENV_IDS = tuple(ENV_VERSIONS)
 #: the version sur-train, sur-eval and sur-bench use unless told otherwise

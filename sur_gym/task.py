@@ -25,7 +25,7 @@ MAX_INTEGRATION_STEP_S = 0.2  # dt_s / substeps: twice the default, RK4 stays ac
 MAX_LOOKAHEAD_M = 100.0
 MAX_BAND_M = 10.0  # safety band and cost margin, hull-surface clearances
 MAX_REWARD_WEIGHT = 1e6
-PATH_TRACKING = ("nearest", "continuous")  # the kernel's ids: sur_gym.world.TRACKING_IDS
+PATH_TRACKING = ("nearest", "tracked")  # the kernel's ids: sur_gym.world.TRACKING_IDS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,8 +43,9 @@ class TaskConfig:
     reward_weights: Mapping[str, float] | None = None
     reward: str = "v0"  # a key of sur_gym.reward.REWARD_FUNCTIONS
     # how the path point (observation, progress, tracking error) is found: "nearest" (v0,
-    # v1) or "continuous" (v2: it moves along the path, and the target counts only once
-    # it is at the path's end; sur_gym.path.track)
+    # v1) or "tracked" (v2: it follows the robot along the path, not across a bend or
+    # away from it, and the target counts only once it is at the path's end;
+    # sur_gym.path.track)
     path_tracking: str = "nearest"
 
     def __post_init__(self):

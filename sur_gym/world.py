@@ -96,11 +96,12 @@ M_TIME, M_PATH_DIST, M_ALONG, M_CLEARANCE, M_COST, M_REWARD = range(len(METRICS)
  K_TRACKING) = range(8)
 #: the nearest point in a window of segments (v0, v1; sur_gym.path.project)
 TRACKING_NEAREST_ID = 0
-#: the continuously tracked path point (v2; sur_gym.path.track); the target counts only
-#: once that point is at the end of the path
-TRACKING_CONTINUOUS_ID = 1
-TRACKING_IDS = {"nearest": TRACKING_NEAREST_ID, "continuous": TRACKING_CONTINUOUS_ID}
-#: under continuous tracking, how close to the path's end (m of arc, in target radii)
+#: the tracked path point (v2; sur_gym.path.track), which follows the robot only while
+#: it keeps to the path or avoids an obstacle; the target counts only once that point is
+#: at the end of the path
+TRACKING_TRACKED_ID = 1
+TRACKING_IDS = {"nearest": TRACKING_NEAREST_ID, "tracked": TRACKING_TRACKED_ID}
+#: under tracked path points, how close to the path's end (m of arc, in target radii)
 #: the path point must be for the target to count
 END_OF_PATH_RADII = 2.0
 
@@ -161,7 +162,7 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
     dt = settings[K_DT]
     hull = settings[K_HULL]
     reward_id = int(settings[K_REWARD])
-    continuous = int(settings[K_TRACKING]) == TRACKING_CONTINUOUS_ID
+    tracked = int(settings[K_TRACKING]) == TRACKING_TRACKED_ID
     max_obs = obst.shape[1]
     centers = np.empty((max(max_obs, 1), 3))
     peers = np.empty((n, 3))
@@ -217,9 +218,11 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
             row[T_SENSOR_NEXT] = sensor.next_sample_time(sonar, t_i, row[T_SENSOR_NEXT])
         # path projection and guidance points
         s_old = row[T_S_ALONG]
-        if continuous and with_reward[i]:  # (a fresh robot's first point is the nearest)
+        if tracked and with_reward[i]:  # (a fresh robot's first point is the nearest)
             irow[I_SEG] = path.track(px, py, pz, wps[i], cum[i], n_wp_i, s_old,
-                                     path.TRACK_SPEED_MPS * dt, proj)
+                                     path.TRACK_SPEED_MPS * dt, path.TRACK_AHEAD_M,
+                                     path.TRACK_CAPTURE_M,
+                                     nearest_obstacle < row[T_ACTIVATION], proj)
         else:
             irow[I_SEG] = path.project(px, py, pz, wps[i], cum[i], n_wp_i, irow[I_SEG],
                                        proj)
@@ -259,7 +262,7 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
         m[M_COST] = 1.0 if clearance < settings[K_COST_MARGIN] else 0.0
         collision = clearance < 0.0
         reached = (target_dist < row[T_TARGET_RADIUS]) and not collision
-        if continuous:  # the target counts at the end of the path only
+        if tracked:  # the target counts at the end of the path only
             reached = reached and total - s_new <= END_OF_PATH_RADII * row[T_TARGET_RADIUS]
         terminated = collision or reached
         truncated = (not terminated) and t_i >= row[T_TIME_LIMIT] - 1e-9

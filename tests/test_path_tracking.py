@@ -1,28 +1,32 @@
-"""SUR-Obstacles-v2's continuous path tracking (sur_gym.path.track): the path point
-follows the robot along the path and cannot jump across a bend, and the target counts
-only once that point is at the path's end."""
+"""SUR-Obstacles-v2's tracked path point (sur_gym.path.track): it follows the robot
+along the path and round an obstacle, crosses to the next leg on the inside of a corner,
+but neither jumps across a bend nor follows a robot that has left the path; and the
+target counts only once that point is at the path's end."""
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from test_path_gate import U_PATH, along, u_scenario
 
 import baselines
 import sur_gym  # noqa: F401  (registers the ids)
-from sur_gym.path import TRACK_SPEED_MPS, cumulative_length, project, track
+from sur_gym.path import (TRACK_AHEAD_M, TRACK_CAPTURE_M, TRACK_SPEED_MPS, cumulative_length,
+                          project, track)
 from sur_gym.task import TaskConfig
+from test_path_gate import U_PATH, along, u_scenario
 
 DT_S = 0.1
-WINDOW_M = TRACK_SPEED_MPS * DT_S
+STEP_M = TRACK_SPEED_MPS * DT_S
+LINE = np.array([(0.0, 0.0, -1.0), (10.0, 0.0, -1.0)])
+CORNER = np.array([(0.0, 0.0, -1.0), (5.0, 0.0, -1.0), (5.0, 5.0, -1.0)])
 
 
-def tracked(wps, positions, window_m=WINDOW_M):
-    """Arc length of the tracked point after each position (started at the path's start)."""
+def tracked(wps, positions, excused=False, s_start=0.0):
+    """Arc length of the tracked point after each position."""
     cum = cumulative_length(wps)
-    out, s = np.empty(8), 0.0
+    out, s = np.empty(8), s_start
     arcs = []
     for p in positions:
-        track(*p, wps, cum, len(wps), s, window_m, out)
+        track(*p, wps, cum, len(wps), s, STEP_M, TRACK_AHEAD_M, TRACK_CAPTURE_M, excused, out)
         s = out[6]
         arcs.append(s)
     return np.array(arcs), out
@@ -51,11 +55,32 @@ def test_the_tracked_point_stays_on_the_first_leg_of_a_shortcut_across_a_u():
     assert out[6] == pytest.approx(cum[-1])
 
 
-def test_the_tracked_point_moves_at_most_its_window_per_step():
-    line = np.array([(0.0, 0.0, -1.0), (10.0, 0.0, -1.0)])
-    far_ahead = np.tile([(5.0, 0.0, -1.0)], (10, 1))
-    arcs, _ = tracked(line, far_ahead)
-    np.testing.assert_allclose(arcs, WINDOW_M * np.arange(1, 11))
+@pytest.mark.parametrize("offset_m, excused, follows", [
+    (0.5 * TRACK_CAPTURE_M, False, True),  # near the path: followed
+    (1.5 * TRACK_CAPTURE_M, False, False),  # left the path: the point waits
+    (1.5 * TRACK_CAPTURE_M, True, True),  # avoiding an obstacle: followed
+])
+def test_the_tracked_point_follows_a_robot_beside_the_path_only_while_near_or_avoiding(
+        offset_m, excused, follows):
+    # the robot steps sideways first (the point stays at 0), then swims along
+    aside = np.array([(0.0, y, -1.0) for y in np.linspace(0.0, offset_m, 20)])
+    beside = along(np.array([(0.0, offset_m, -1.0), (5.0, offset_m, -1.0)]), step_m=0.02)
+    arcs, _ = tracked(LINE, np.concatenate([aside, beside]), excused=excused)
+    assert arcs[-1] == pytest.approx(5.0 if follows else 0.0, abs=1e-9)
+
+
+def test_the_tracked_point_crosses_to_the_next_leg_inside_a_corner():
+    # 0.8 m inside a right-angle corner, level with the first leg's end: the nearest
+    # points of the two legs lie 1.6 m of arc apart, the second nearer once past it
+    inside = [(4.2 + 0.01 * k, 0.8 + 0.02 * k, -1.0) for k in range(10)]
+    arcs, _ = tracked(CORNER, inside, s_start=4.2)
+    assert arcs[-1] == pytest.approx(5.0 + 0.8 + 0.02 * 9, abs=1e-9)
+    # the jump is bounded: a point nearer than that but further along is not reached
+    far_corner = np.array([(0.0, 0.0, -1.0), (5.0, 0.0, -1.0), (5.0, 0.4, -1.0),
+                           (5.0 + TRACK_AHEAD_M, 0.4, -1.0), (5.0 + TRACK_AHEAD_M, 0.8, -1.0),
+                           (0.0, 0.8, -1.0)])
+    arcs, _ = tracked(far_corner, [(2.0, 0.8, -1.0)] * 5, s_start=2.0)
+    assert arcs[-1] == pytest.approx(2.0, abs=1e-9)
 
 
 def _episode(env_id, scenario, act):

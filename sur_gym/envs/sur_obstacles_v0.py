@@ -56,9 +56,10 @@ layout at every reset) or ``"procedural-<level>@<seed>"``. ``reset(options={"sce
 dict of its fields.
 
 ## Version History
-* v2: v1's reward; the path point is tracked continuously (``path_tracking="continuous"``,
-  :func:`sur_gym.path.track`) and the target counts only at the end of the path, so that
-  a shortcut across a bend neither pays progress nor succeeds.
+* v2: v1's reward; the path point is tracked (``path_tracking="tracked"``,
+  :func:`sur_gym.path.track`: it follows the robot along the path, not across a bend or
+  away from it) and the target counts only at the end of the path, so that a shortcut
+  neither pays progress nor succeeds.
 * v1: a reward that ranks outcomes, success > time-out > collision for every episode
   (``reward="v1"``, :func:`sur_gym.reward.v1_terms`); the world is v0's.
 * v0: initial release.

@@ -1,6 +1,7 @@
 # ppo-coin-e4.yml (ppo-v5's file) on SUR-Obstacles-v2, the one difference: the path point
-# is tracked continuously and the target counts only at the path's end, so a shortcut to
-# the target earns neither progress nor the reached bonus (docs/environment.md, v2).
+# is tracked (it follows the robot along the path, not across a bend or away from it) and
+# the target counts only at the path's end, so a shortcut to the target earns neither
+# progress nor the reached bonus (docs/environment.md, v2).
 # `sur-train --algo ppo --env-id SUR-Obstacles-v2 --hyperparams train/hyperparams/ppo-v2.yml`
 common: &common
   policy: MlpPolicy
