@@ -6,13 +6,19 @@ target counts only once that point is at the path's end."""
 import gymnasium as gym
 import numpy as np
 import pytest
+from test_path_gate import U_PATH, along, u_scenario
 
 import baselines
 import sur_gym  # noqa: F401  (registers the ids)
-from sur_gym.path import (TRACK_AHEAD_M, TRACK_CAPTURE_M, TRACK_SPEED_MPS, cumulative_length,
-                          project, track)
+from sur_gym.path import (
+    TRACK_AHEAD_M,
+    TRACK_CAPTURE_M,
+    TRACK_SPEED_MPS,
+    cumulative_length,
+    project,
+    track,
+)
 from sur_gym.task import TaskConfig
-from test_path_gate import U_PATH, along, u_scenario
 
 DT_S = 0.1
 STEP_M = TRACK_SPEED_MPS * DT_S
