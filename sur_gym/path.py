@@ -9,8 +9,9 @@ followed in order instead of jumping to a later, nearer segment.
 
 SUR-Obstacles-v2 bounds the search by arc length and by distance instead (:func:`track`):
 each step the path point moves to the nearest point within ``TRACK_SPEED_MPS`` x dt of
-arc of it, or jumps up to ``TRACK_AHEAD_M`` ahead to a nearer point within
-``TRACK_CAPTURE_M`` of the robot. The jump lets it cross to the next leg on the inside of
+arc of it (while the robot is within ``TRACK_CAPTURE_M`` of it, or an obstacle blocks
+it), or jumps up to ``TRACK_AHEAD_M`` ahead to a nearer point within ``TRACK_CAPTURE_M``
+of the robot. The jump lets it cross to the next leg on the inside of
 a corner (the two near points there lie twice the robot's offset apart); the two bounds
 keep it from crossing a bend to a later leg that the robot swam straight towards, and
 from running down the path after a robot that has left it.
@@ -27,11 +28,15 @@ SEARCH_WINDOW = 3  # segments ahead of the current one considered by the project
 #: how fast the tracked path point (v2) follows its nearest point along the path (m of
 #: arc per s): about 3x the robot's top speed
 TRACK_SPEED_MPS = 1.0
-#: how far ahead the tracked path point (v2) may jump in one step (m of arc), and how near
-#: the robot the point it jumps to must be (m): a 1 m offset on the inside of a corner
-#: (the two near points 2 m of arc apart), more than an avoidance swerve
+#: how far ahead the tracked path point (v2) may jump in one step (m of arc): a 1 m
+#: offset on the inside of a corner (the two near points 2 m of arc apart), under the
+#: 2.8 m of arc between the legs of pool_tracking's U (1.4 m apart)
 TRACK_AHEAD_M = 2.0
-TRACK_CAPTURE_M = 1.0
+#: how near the robot the tracked point must be to follow it or to jump to (m): wider
+#: than SMC-APF's swerves once it is past an obstacle's activation radius (at 1 m it
+#: lost procedural episodes on the inside of corners), narrower than the 2-4 m by which
+#: ppo-v5 strays beside case1_tracking's path
+TRACK_CAPTURE_M = 1.5
 
 
 def cumulative_length(waypoints: np.ndarray) -> np.ndarray:
@@ -92,16 +97,17 @@ def _nearest_in(px, py, pz, wps, cum, n_wp, lo, hi):
 
 
 @numba.njit(cache=True)
-def track(px, py, pz, wps, cum, n_wp, s_old, step_m, ahead_m, capture_m, excused, out):
+def track(px, py, pz, wps, cum, n_wp, s_old, step_m, ahead_m, capture_m, blocked, out):
     """The path point of a robot at (px, py, pz) whose last one was at arc length
     ``s_old``. It moves to the nearest point within ``step_m`` of arc of it while the
-    robot is within ``capture_m`` of it or ``excused`` (an obstacle near: avoidance leaves
-    the path), and stays put otherwise; either way it jumps instead to a nearer point up
-    to ``ahead_m`` further along if that one is within ``capture_m`` of the robot. Writes
-    ``out`` as :func:`project` does and returns the index of the segment it lies on."""
+    robot is within ``capture_m`` of it or it is ``blocked`` (an obstacle near it:
+    avoidance leaves the path there), and stays put otherwise; either way it jumps
+    instead to a nearer point up to ``ahead_m`` further along if that one is within
+    ``capture_m`` of the robot. Writes ``out`` as :func:`project` does and returns the
+    index of the segment it lies on."""
     total = cum[n_wp - 1]
     best = _nearest_in(px, py, pz, wps, cum, n_wp, s_old, s_old)
-    if excused or best[1] <= capture_m * capture_m:
+    if blocked or best[1] <= capture_m * capture_m:
         best = _nearest_in(px, py, pz, wps, cum, n_wp, max(0.0, s_old - step_m),
                            min(total, s_old + step_m))
     if s_old + step_m < total:

@@ -219,10 +219,19 @@ def _observe_range(lo, hi, observe, with_reward, actions, state, table, itable, 
         # path projection and guidance points
         s_old = row[T_S_ALONG]
         if tracked and with_reward[i]:  # (a fresh robot's first point is the nearest)
+            # the path point is blocked while an obstacle's surface is within R_s of it:
+            # it may then follow a robot that swerves round (eval.metrics' free points)
+            path.point_at(wps[i], cum[i], n_wp_i, s_old, ahead)
+            blocked = False
+            for k in range(n_obs_i):
+                blocked |= obstacles.surface_distance(
+                    ahead[0], ahead[1], ahead[2], int(obst[i, k, obstacles.O_KIND]),
+                    centers[k, 0], centers[k, 1], centers[k, 2],
+                    obst[i, k, obstacles.O_RADIUS],
+                    obst[i, k, obstacles.O_HALF_HEIGHT]) < row[T_ACTIVATION]
             irow[I_SEG] = path.track(px, py, pz, wps[i], cum[i], n_wp_i, s_old,
                                      path.TRACK_SPEED_MPS * dt, path.TRACK_AHEAD_M,
-                                     path.TRACK_CAPTURE_M,
-                                     nearest_obstacle < row[T_ACTIVATION], proj)
+                                     path.TRACK_CAPTURE_M, blocked, proj)
         else:
             irow[I_SEG] = path.project(px, py, pz, wps[i], cum[i], n_wp_i, irow[I_SEG],
                                        proj)

@@ -26,13 +26,13 @@ LINE = np.array([(0.0, 0.0, -1.0), (10.0, 0.0, -1.0)])
 CORNER = np.array([(0.0, 0.0, -1.0), (5.0, 0.0, -1.0), (5.0, 5.0, -1.0)])
 
 
-def tracked(wps, positions, excused=False, s_start=0.0):
+def tracked(wps, positions, blocked=False, s_start=0.0):
     """Arc length of the tracked point after each position."""
     cum = cumulative_length(wps)
     out, s = np.empty(8), s_start
     arcs = []
     for p in positions:
-        track(*p, wps, cum, len(wps), s, STEP_M, TRACK_AHEAD_M, TRACK_CAPTURE_M, excused, out)
+        track(*p, wps, cum, len(wps), s, STEP_M, TRACK_AHEAD_M, TRACK_CAPTURE_M, blocked, out)
         s = out[6]
         arcs.append(s)
     return np.array(arcs), out
@@ -61,17 +61,17 @@ def test_the_tracked_point_stays_on_the_first_leg_of_a_shortcut_across_a_u():
     assert out[6] == pytest.approx(cum[-1])
 
 
-@pytest.mark.parametrize("offset_m, excused, follows", [
+@pytest.mark.parametrize("offset_m, blocked, follows", [
     (0.5 * TRACK_CAPTURE_M, False, True),  # near the path: followed
     (1.5 * TRACK_CAPTURE_M, False, False),  # left the path: the point waits
     (1.5 * TRACK_CAPTURE_M, True, True),  # avoiding an obstacle: followed
 ])
 def test_the_tracked_point_follows_a_robot_beside_the_path_only_while_near_or_avoiding(
-        offset_m, excused, follows):
+        offset_m, blocked, follows):
     # the robot steps sideways first (the point stays at 0), then swims along
     aside = np.array([(0.0, y, -1.0) for y in np.linspace(0.0, offset_m, 20)])
     beside = along(np.array([(0.0, offset_m, -1.0), (5.0, offset_m, -1.0)]), step_m=0.02)
-    arcs, _ = tracked(LINE, np.concatenate([aside, beside]), excused=excused)
+    arcs, _ = tracked(LINE, np.concatenate([aside, beside]), blocked=blocked)
     assert arcs[-1] == pytest.approx(5.0 if follows else 0.0, abs=1e-9)
 
 
