@@ -136,6 +136,24 @@ def test_hyperparameter_file_errors_name_the_problem(tmp_path):
         assert load_config(path.stem.split("-")[0], path).n_timesteps > 0
 
 
+def test_a_file_trains_on_the_default_env_or_else_its_newest_block(tmp_path):
+    from sur_gym.registration import ENV_IDS
+    from train.config import ENV_ID, config_env_id
+
+    older, newer = ENV_IDS[0], ENV_IDS[-1]
+    path = tmp_path / "h.yml"
+    path.write_text(f"{older}: {{n_timesteps: 10}}\n")
+    assert config_env_id("ppo", path) == older  # a file written for an older version
+    assert load_config("ppo", path).n_timesteps == 10
+    blocks = {older: 10, newer: 20, ENV_ID: 30}  # (ENV_ID may be the newest)
+    path.write_text("".join(f"{e}: {{n_timesteps: {n}}}\n" for e, n in blocks.items()))
+    assert config_env_id("ppo", path) == ENV_ID and load_config("ppo", path).n_timesteps == 30
+    assert config_env_id("ppo", path, env_id=older) == older  # --env-id wins
+    path.write_text("CartPole-v1: {n_timesteps: 10}\n")
+    with pytest.raises(ConfigError, match="no block for any env id"):
+        load_config("ppo", path)
+
+
 def test_tightened_layouts_are_valid_and_near_the_surface():
     from sur_gym.parameters import HULL_RADIUS_M
     from sur_gym.scenarios import Scenario, generate_procedural

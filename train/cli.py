@@ -132,8 +132,10 @@ def build_parser() -> OneLineParser:
                         f"scenario (default {MULTI_TRAIN_SCENARIO})")
     parser.add_argument("--n-worlds", type=robots, default=None,
                         help="with --multi: worlds at once (default: from n_envs)")
-    parser.add_argument("--env-id", choices=ENV_IDS, default=LATEST_ENV_ID,
-                        help="the env to train on, and the hyperparameter block read")
+    parser.add_argument("--env-id", choices=ENV_IDS, default=None,
+                        help="the env to train on, and the hyperparameter block read "
+                        f"(default: {LATEST_ENV_ID} where the file has its block, else the "
+                        "newest version it has one for)")
     parser.add_argument("--init-from", default=None, help="warm-start a fresh run from an "
                         "exported agent folder or a shipped name (e.g. ppo)")
     return parser

@@ -11,12 +11,12 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from policies.algos import ALGOS
 from policies.residual import load_base
-from sur_gym.registration import LATEST_ENV_ID
+from sur_gym.registration import ENV_IDS, LATEST_ENV_ID
 from sur_gym.scenarios import ProceduralLevel, strict_yaml
 from sur_gym.scenarios.errors import validation_lines
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
-ENV_ID = LATEST_ENV_ID  # the YAML block sur-train reads by default
+ENV_ID = LATEST_ENV_ID  # the YAML block sur-train reads first, where the file has one
 
 
 class ConfigError(ValueError):
@@ -242,8 +242,7 @@ _FEED_FORWARD_ONLY = {
 }
 
 
-def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID) -> TrainConfig:
-    """The ``env_id`` block of ``path`` (default: the shipped file for ``algo``)."""
+def _read_blocks(algo: str, path: str | Path | None) -> tuple[Path, Any]:
     path = Path(path) if path else HYPERPARAMS_DIR / f"{algo}.yml"
     try:
         data = strict_yaml.safe_load(path.read_text())
@@ -253,6 +252,33 @@ def load_config(algo: str, path: str | Path | None = None, env_id: str = ENV_ID)
         raise ConfigError(f"{path}: cannot read the hyperparameter file ({err})") from None
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML: {strict_yaml.one_line(err)}") from None
+    return path, data
+
+
+def config_env_id(algo: str, path: str | Path | None = None,
+                  env_id: str | None = None) -> str:
+    """The env a run of ``path`` (default: the shipped file for ``algo``) trains on:
+    ``env_id`` if given, else :data:`ENV_ID` if the file has a block for it, else the
+    newest env version it has a block for (a file written for an older version keeps
+    training on it, as its comments say)."""
+    return env_id if env_id is not None else _newest_block(*_read_blocks(algo, path))
+
+
+def _newest_block(path: Path, data: Any) -> str:
+    present = [e for e in ENV_IDS if isinstance(data, dict) and e in data]
+    if ENV_ID in present:
+        return ENV_ID
+    if not present:
+        raise ConfigError(f"{path}: no block for any env id of {list(ENV_IDS)}")
+    return present[-1]
+
+
+def load_config(algo: str, path: str | Path | None = None,
+                env_id: str | None = None) -> TrainConfig:
+    """The ``env_id`` block of ``path`` (default: the shipped file for ``algo``; env id
+    default: :func:`config_env_id`)."""
+    path, data = _read_blocks(algo, path)
+    env_id = env_id if env_id is not None else _newest_block(path, data)
     if not isinstance(data, dict) or env_id not in data:
         raise ConfigError(f"{path}: no block for env id {env_id!r}")
     try:

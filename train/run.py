@@ -39,6 +39,7 @@ from train.config import (
     ENV_ID,
     ConfigError,
     TrainConfig,
+    config_env_id,
     control_kwargs,
     load_config,
 )
@@ -238,10 +239,11 @@ def train_one(algo: str, seed: int, out: Path, timesteps: int | None = None,
               hyperparams: str | None = None, resume: bool = False, eval_freq: int = 50_000,
               checkpoint_freq: int = 50_000, torch_threads: int = 1,
               progress_bar: bool = True, n_envs: int | None = None,
-              init_from: str | Path | None = None, env_id: str = ENV_ID,
+              init_from: str | Path | None = None, env_id: str | None = None,
               overwrite: bool = False, trust_model: bool = False,
               stop_event=None, progress_lines: bool = False) -> dict[str, Any]:
-    """Train (or resume) one seed on ``env_id`` (its block of the hyperparameter file);
+    """Train (or resume) one seed on ``env_id`` (its block of the hyperparameter file;
+    None: :func:`train.config.config_env_id`);
     returns the run summary also written to run.json. ``progress_bar``: SB3's bar;
     ``progress_lines``: a line on stderr now and then, and one per held-out evaluation
     (:mod:`train.progress`, for seeds that share a terminal).
@@ -271,6 +273,7 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
     from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
     cfg = start_config(algo, hyperparams, env_id, init_from)
+    env_id = config_env_id(algo, hyperparams, env_id)
     total = int(timesteps or cfg.n_timesteps)
     n_envs = int(n_envs or cfg.n_envs)
     run_dir = run_folder(out, algo, seed)
