@@ -2,7 +2,7 @@
 # is tracked (it follows the robot along the path, not across a bend or away from it) and
 # the target counts only at the path's end, so a shortcut to the target earns neither
 # progress nor the reached bonus (docs/environment.md, v2).
-# `sur-train --algo ppo --hyperparams train/hyperparams/ppo-v2.yml` (its only block: v2)
+# `sur-train --algo ppo --hyperparams train/hyperparams/ppo-coin-e4-v2.yml` (its only block: v2)
 common: &common
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0, gamma: 0.995}
