@@ -15,7 +15,7 @@ ENV_VERSIONS = {
 }
 ENV_IDS = tuple(ENV_VERSIONS)
 #: the version sur-train, sur-eval and sur-bench use unless told otherwise
-LATEST_ENV_ID = "SUR-Obstacles-v1"
+LATEST_ENV_ID = "SUR-Obstacles-v2"
 
 
 def register_envs() -> None:

@@ -80,7 +80,7 @@ def u_scenario(heading_at_target: bool):
 
 def _run(scenario, act, gate: bool, steps: int = 1200):
     """Total reward per robot of one episode each (2 robots), and the gate."""
-    raw = SURVecEnv(2, scenario=scenario)
+    raw = SURVecEnv(2, scenario=scenario, env_id="SUR-Obstacles-v1")  # (v2 refuses it itself)
     venv = VecMonitor(raw)
     venv = PathGate(venv) if gate else venv
     venv.seed(3)

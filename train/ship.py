@@ -31,7 +31,7 @@ import numpy as np
 
 from eval import stats
 from eval.multi_rollout import evaluate_multi_episodes
-from eval.rollout import run_episodes
+from eval.rollout import ENV_ID, run_episodes
 from eval.tune_baselines import paper_variants
 from policies.agents import AGENTS_DIR, SHIPPED, SHIPPED_MULTI, load_agent_dir
 from sur_gym.scenarios import SHIPPED_MULTI_SCENARIOS, SHIPPED_SCENARIOS, Scenario, load_scenario
@@ -68,8 +68,9 @@ def selection_score(row: dict) -> tuple[float, float]:
             -row["selection"]["collision_rate"])
 
 
-def evaluate(policy, scenarios, seeds=(0,)) -> dict:
-    results = [r for sc in scenarios for r in run_episodes(policy, sc, list(seeds))]
+def evaluate(policy, scenarios, seeds=(0,), env_id: str = ENV_ID) -> dict:
+    results = [r for sc in scenarios for r in run_episodes(policy, sc, list(seeds),
+                                                           env_id=env_id)]
     ok = [r["metrics"]["success"] for r in results]
     coll = [r["metrics"]["collisions"] for r in results]
     return {"episodes": len(results), "success_rate": float(np.mean(ok)),
@@ -112,13 +113,15 @@ def main(argv: list[str] | None = None) -> int:
                 args.algo.endswith("-residual"):
             continue
         policy = load_agent_dir(run / "export", name=args.algo)
+        summary = json.loads((run / "run.json").read_text())
+        env_id = summary.get("env_id", ENV_ID)  # each run is selected on its own env
         if multi:
             sel = evaluate_multi_set(policy, MULTI_SELECTION, seeds=(SELECTION_SEED,))
             paper = evaluate_multi_set(policy, SHIPPED_MULTI_SCENARIOS, seeds=(0, 1, 2))
         else:
-            sel = evaluate(policy, SELECTION, seeds=(SELECTION_SEED,))
-            paper = evaluate(policy, paper_selection(), seeds=(SELECTION_SEED,))
-        summary = json.loads((run / "run.json").read_text())
+            sel = evaluate(policy, SELECTION, seeds=(SELECTION_SEED,), env_id=env_id)
+            paper = evaluate(policy, paper_selection(), seeds=(SELECTION_SEED,),
+                             env_id=env_id)
         rows.append({"run": str(run), "seed": summary["seed"], "selection": sel,
                      "paper": paper, "summary": summary,
                      "paper_set": MULTI_SET if multi else PAPER_SET})
