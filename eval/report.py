@@ -88,7 +88,9 @@ def tracks(lb: Leaderboard, results: Sequence[ResultsFile]
 
 def protocol_text(lb: Leaderboard) -> str:
     p = lb.protocol
-    return (f"{tables.protocol_summary(p)}; statistics ({p.get('n_resamples', '?')} "
+    env_id = lb.meta.settings.get("env_id")
+    on_env = f" on `{env_id}`" if env_id else ""
+    return (f"{tables.protocol_summary(p)}{on_env}; statistics ({p.get('n_resamples', '?')} "
             f"resamples): IQM with 95 % percentile-bootstrap intervals, over a suite "
             f"two-stage (scenarios, then episodes within each), within one scenario over "
             f"its episodes; success and on-path rates with a 95 % Wilson interval within a "

@@ -12,12 +12,12 @@ from pathlib import Path
 import gymnasium as gym
 import matplotlib.image
 
-import sur_gym  # noqa: F401  (registers SUR-Obstacles-v0 and -v1)
+import sur_gym  # noqa: F401  (registers SUR-Obstacles-v0, -v1 and -v2)
 
 out_dir = Path(sys.argv[1] if len(sys.argv) > 1 else "out/examples")
 out_dir.mkdir(parents=True, exist_ok=True)
 
-env = gym.make("SUR-Obstacles-v1", scenario="table3", render_mode="rgb_array")
+env = gym.make("SUR-Obstacles-v2", scenario="table3", render_mode="rgb_array")
 obs, info = env.reset(seed=0)
 print("observation", obs.shape, "action space", env.action_space)
 total = 0.0

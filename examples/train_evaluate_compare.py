@@ -27,7 +27,7 @@ EPISODES = int(os.environ.get("SUR_EXAMPLE_EPISODES", "5"))
 
 # SB3's PPO arguments under `hyperparams`, the env and its training layouts beside them
 CONFIG = """\
-SUR-Obstacles-v1:
+SUR-Obstacles-v2:
   policy: MlpPolicy
   n_envs: 64
   n_timesteps: 2000000
