@@ -11,10 +11,10 @@ SUR-Obstacles-v2 bounds the search by arc length and by distance instead (:func:
 each step the path point moves to the nearest point within ``TRACK_SPEED_MPS`` x dt of
 arc of it (while the robot is within ``TRACK_CAPTURE_M`` of it, or an obstacle blocks
 it), or jumps up to ``TRACK_AHEAD_M`` ahead to a nearer point within ``TRACK_CAPTURE_M``
-of the robot. The jump lets it cross to the next leg on the inside of
-a corner (the two near points there lie twice the robot's offset apart); the two bounds
-keep it from crossing a bend to a later leg that the robot swam straight towards, and
-from running down the path after a robot that has left it.
+of the robot. The jump lets it cross to the next leg on the inside of a corner (the two
+near points there lie twice the robot's offset apart); the two bounds keep it from
+crossing a bend to a later leg that the robot swam straight towards, and from running
+down the path beside a robot that has left it.
 """
 
 from __future__ import annotations
