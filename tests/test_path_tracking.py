@@ -18,7 +18,9 @@ from sur_gym.path import (
     project,
     track,
 )
+from sur_gym.scenarios import load_scenario
 from sur_gym.task import TaskConfig
+from sur_gym.world import World
 
 DT_S = 0.1
 STEP_M = TRACK_SPEED_MPS * DT_S
@@ -87,6 +89,37 @@ def test_the_tracked_point_crosses_to_the_next_leg_inside_a_corner():
                            (0.0, 0.8, -1.0)])
     arcs, _ = tracked(far_corner, [(2.0, 0.8, -1.0)] * 5, s_start=2.0)
     assert arcs[-1] == pytest.approx(2.0, abs=1e-9)
+
+
+def _detour_scene(with_post: bool):
+    """A straight 12 m path in open water; with a 1.5 m post on it at x = 5.5 m (its
+    surface within R_s, 0.8 m, of the path points from x = 3.2 to 7.8 m)."""
+    post = [{"type": "sphere", "name": "post", "center_m": [5.5, 0.0, -3.0],
+             "radius_m": 1.5}]
+    return load_scenario({
+        "schema": "sur-scenario/1", "name": "detour", "time_limit_s": 100.0,
+        "bounds": {"type": "open_water"}, "activation_radius_m": 0.8,
+        "robots": [{"path_m": [[0.0, 0.0, -3.0], [12.0, 0.0, -3.0]], "heading_rad": 0.0}],
+        "obstacles": post if with_post else []})
+
+
+def test_the_world_lets_the_point_follow_a_wide_swerve_only_round_an_obstacle():
+    # the robot, moved by hand: along the path to x = 3.5 m, 2.5 m out (beyond the capture
+    # radius), on to x = 7.5 m, back to the path and along it to its end
+    legs = [((0.0, 0.0), (3.5, 0.0)), ((3.5, 0.0), (3.5, 2.5)), ((3.5, 2.5), (7.5, 2.5)),
+            ((7.5, 2.5), (7.5, 0.0)), ((7.5, 0.0), (12.0, 0.0))]
+    route = along(np.array([(x, y, -3.0) for leg in legs for x, y in leg]), step_m=0.03)
+    arcs = {}
+    for with_post in (True, False):
+        world = World(1, path_tracking="tracked")
+        world.load([0], _detour_scene(with_post), np.random.default_rng(0))
+        for p in route[1:]:
+            world.state[0, 0:3] = p
+            world.state[0, 6:12] = 0.0  # at rest where it is put
+            world.step(np.zeros((1, 3)))
+        arcs[with_post] = float(world.s_along[0])
+    assert arcs[True] == pytest.approx(12.0, abs=0.05)  # blocked: it followed round
+    assert arcs[False] == pytest.approx(3.5, abs=0.05)  # it waited where the robot left
 
 
 def _episode(env_id, scenario, act):
