@@ -9,8 +9,10 @@ adds its terms function, its entry in :data:`REWARD_FUNCTIONS` and its branch in
 :func:`step_reward`; the kernel stays as it is.
 
 Numba's on-disk cache keys the kernel by ``world.py`` alone and does not see an edit of
-a function it inlines: after editing this file, delete ``sur_gym/__pycache__/world.*``
-(``.nbi``/``.nbc``) or touch ``world.py`` (the same holds for ``sensor.py``).
+a function it inlines or of a module constant it reads: after editing this file (or
+``sensor.py``, ``path.py``), delete ``sur_gym/__pycache__/world.*`` (``.nbi``/``.nbc``).
+Touching ``world.py`` did not always do (a changed ``path.TRACK_CAPTURE_M`` kept the old
+kernel).
 """
 
 from __future__ import annotations
