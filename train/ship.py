@@ -61,6 +61,11 @@ def paper_selection() -> list[Scenario]:
     return out
 
 
+def run_env_id(summary: dict) -> str:
+    """The env a run trained on (run.json; runs from before the key trained on v0)."""
+    return summary.get("env_id", "SUR-Obstacles-v0")
+
+
 def selection_score(row: dict) -> tuple[float, float]:
     """What picks the shipped seed: the mean of the procedural-medium and the paper-like
     selection success, then fewer procedural collisions."""
@@ -114,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         policy = load_agent_dir(run / "export", name=args.algo)
         summary = json.loads((run / "run.json").read_text())
-        env_id = summary.get("env_id", ENV_ID)  # each run is selected on its own env
+        env_id = run_env_id(summary)  # each run is selected on its own env
         if multi:
             sel = evaluate_multi_set(policy, MULTI_SELECTION, seeds=(SELECTION_SEED,))
             paper = evaluate_multi_set(policy, SHIPPED_MULTI_SCENARIOS, seeds=(0, 1, 2))
@@ -153,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         residual = json.loads((Path(best["run"]) / "export" / "card.json").read_text()).get(
             "residual")
-        what = f"{s['algo'].upper()} on `{s.get('env_id', 'SUR-Obstacles-v0')}`" + (
+        what = f"{s['algo'].upper()} on `{run_env_id(s)}`" + (
             f", correcting `{residual['base']}` (action = clip(base + {residual['scale']} x "
             "correction), train/residual.py)" if residual else "")
         envs = f"{s['n_envs']} envs"
