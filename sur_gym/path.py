@@ -25,6 +25,10 @@ import numba
 import numpy as np
 
 SEARCH_WINDOW = 3  # segments ahead of the current one considered by the projection
+#: how a robot's path point is found (``TaskConfig.path_tracking`` -> the kernel's id):
+#: the nearest in a window of segments (:func:`project`, v0 and v1) or the tracked point
+#: (:func:`track`, v2)
+TRACKING_IDS = {"nearest": 0, "tracked": 1}
 #: how fast the tracked path point (v2) follows its nearest point along the path (m of
 #: arc per s): about 3x the robot's top speed
 TRACK_SPEED_MPS = 1.0

@@ -15,6 +15,7 @@ import math
 from collections.abc import Mapping
 
 from sur_gym.checks import FieldChecks
+from sur_gym.path import TRACKING_IDS
 from sur_gym.reward import REWARD_FUNCTIONS, RewardFunction
 
 # The settings' allowed ranges (docs/robustness.md).
@@ -25,7 +26,6 @@ MAX_INTEGRATION_STEP_S = 0.2  # dt_s / substeps: twice the default, RK4 stays ac
 MAX_LOOKAHEAD_M = 100.0
 MAX_BAND_M = 10.0  # safety band and cost margin, hull-surface clearances
 MAX_REWARD_WEIGHT = 1e6
-PATH_TRACKING = ("nearest", "tracked")  # the kernel's ids: sur_gym.world.TRACKING_IDS
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,9 +68,9 @@ class TaskConfig:
         if not isinstance(self.reward, str) or self.reward not in REWARD_FUNCTIONS:
             checks.add(f"reward: unknown reward {self.reward!r}; known: "
                        f"{sorted(REWARD_FUNCTIONS)}")
-        if self.path_tracking not in PATH_TRACKING:
+        if not isinstance(self.path_tracking, str) or self.path_tracking not in TRACKING_IDS:
             checks.add(f"path_tracking: unknown path tracking {self.path_tracking!r}; known: "
-                       f"{list(PATH_TRACKING)}")
+                       f"{list(TRACKING_IDS)}")
         overrides = self.reward_weights if self.reward_weights is not None else {}
         if not isinstance(overrides, Mapping):
             checks.add(f"reward_weights: must be a mapping term -> weight, got {overrides!r}")

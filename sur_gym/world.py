@@ -91,16 +91,13 @@ METRICS = ("time_s", "path_distance_m", "along_track_m", "min_clearance_m", "cos
 M_TIME, M_PATH_DIST, M_ALONG, M_CLEARANCE, M_COST, M_REWARD = range(len(METRICS))
 
 # scalar settings packed for the kernel (K_REWARD: the kernel id of the reward function;
-# K_TRACKING: how the path point is found, one of the TRACKING_* ids)
+# K_TRACKING: how the path point is found, a value of sur_gym.path.TRACKING_IDS)
 (K_DT, K_SUBSTEPS, K_HULL, K_LOOKAHEAD, K_SAFETY_BAND, K_REWARD, K_COST_MARGIN,
  K_TRACKING) = range(8)
-#: the nearest point in a window of segments (v0, v1; sur_gym.path.project)
-TRACKING_NEAREST_ID = 0
 #: the tracked path point (v2; sur_gym.path.track), which follows the robot only while
 #: it keeps to the path or avoids an obstacle; the target counts only once that point is
 #: at the end of the path
-TRACKING_TRACKED_ID = 1
-TRACKING_IDS = {"nearest": TRACKING_NEAREST_ID, "tracked": TRACKING_TRACKED_ID}
+TRACKING_TRACKED_ID = path.TRACKING_IDS["tracked"]
 #: under tracked path points, how close to the path's end (m of arc, in target radii)
 #: the path point must be for the target to count
 END_OF_PATH_RADII = 2.0
@@ -376,7 +373,7 @@ class World:
                     K_LOOKAHEAD: task.lookahead_m, K_SAFETY_BAND: task.safety_band_m,
                     K_REWARD: self.reward_function.kernel_id,
                     K_COST_MARGIN: task.cost_margin_m,
-                    K_TRACKING: TRACKING_IDS[task.path_tracking]}
+                    K_TRACKING: path.TRACKING_IDS[task.path_tracking]}
         self.settings = np.array([settings[k] for k in range(len(settings))], dtype=float)
         self.dt_s = task.dt_s
         n, nb = self.n, self.sensor.n_beams
