@@ -272,8 +272,8 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
-    cfg = start_config(algo, hyperparams, env_id, init_from)
     env_id = config_env_id(algo, hyperparams, env_id)
+    cfg = start_config(algo, hyperparams, env_id, init_from)
     total = int(timesteps or cfg.n_timesteps)
     n_envs = int(n_envs or cfg.n_envs)
     run_dir = run_folder(out, algo, seed)
