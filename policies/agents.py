@@ -42,7 +42,7 @@ from policies.algos import UnknownAlgorithm, algorithm, algorithm_of_saved_polic
 from policies.memory import FEATURES_PER_POINT, EchoMemoryFeatures
 from policies.residual import ResidualBase
 from sur_gym.scenarios.errors import validation_lines
-from sur_gym.world import observation_layout
+from sur_gym.world import observation_columns, observation_layout
 
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 # residual agents correct SMC-APF's commands (train/residual.py); the plain ones act alone
@@ -65,7 +65,7 @@ class AgentLoadError(ValueError):
 # ----- the card --------------------------------------------------------------------------
 Sha256 = Annotated[str, StringConstraints(pattern=r"^[0-9a-f]{64}$")]
 _CARD_INPUTS = {"frame_stack": 1, "action_repeat": 1, "echo_memory": 0, "residual": None,
-                "mirror": False, "tie_break": False}
+                "mirror": False, "tie_break": False, "hide_inputs": []}
 
 
 class ResidualCard(BaseModel):
@@ -99,6 +99,8 @@ class AgentCard(BaseModel):
     mirror: Annotated[bool, Strict()] | None = None
     # ... and also sees a coin per episode (policies/mirror.py)
     tie_break: Annotated[bool, Strict()] | None = None
+    # observation fields the network never saw (zeroed before normalisation)
+    hide_inputs: list[str] | None = None
     hyperparams: dict[str, Any] | None = None
 
     @model_validator(mode="after")
@@ -122,6 +124,7 @@ class AgentCard(BaseModel):
                 if (trained if trained is not None else _CARD_INPUTS[name]) != claimed:
                     raise ValueError(f"{name}: the card says {claimed!r}, its training config "
                                      f"(hyperparams.{name}) {trained!r}")
+        observation_columns(self.setting("hide_inputs"))  # unknown field: a ValueError
         stack = self.setting("frame_stack")
         if self.obs_dim % stack:
             raise ValueError(f"obs_dim {self.obs_dim} is not a whole number of "
@@ -213,6 +216,11 @@ class SB3Policy(Policy):
     also sees a coin, +-1, for the robot's episode: :func:`policies.mirror.episode_coin`
     of the first observation it acts on after ``reset``.
 
+    With ``hide_inputs`` (names of observation fields) those columns of the observation
+    are zeroed before normalisation, as the training env's
+    :class:`~train.vec_env.HiddenInputsWrapper` zeroed them: the network never sees them,
+    while the memory, the base controller and the coin read the whole observation.
+
     A recurrent policy (RecurrentPPO's LSTM, ``ppo_lstm``) keeps each robot's hidden and
     cell state from one network pass to the next; ``reset`` marks the robots in its mask
     as starting an episode, and their next pass gets ``episode_start`` true, which zeroes
@@ -224,9 +232,14 @@ class SB3Policy(Policy):
                  clip_obs: float = 10.0, epsilon: float = 1e-8, name: str = "agent",
                  version: str = "0", n_beams: int = 1, frame_stack: int = 1,
                  action_repeat: int = 1, echo_memory: int = 0,
-                 residual: dict | None = None, tie_break: bool = False):
+                 residual: dict | None = None, tie_break: bool = False,
+                 hide_inputs: list[str] | tuple[str, ...] = ()):
         super().__init__(n_beams)
         self.tie_break = bool(tie_break)
+        try:
+            self.hidden_columns = observation_columns(list(hide_inputs), n_beams)
+        except ValueError as err:
+            raise AgentLoadError(f"{name}: bad hide_inputs ({err})") from None
         self.memory = None
         if echo_memory:
             self.memory = EchoMemoryFeatures(int(echo_memory), n_beams)
@@ -326,6 +339,11 @@ class SB3Policy(Policy):
         return self._history.reshape(n, -1)
 
     def normalise(self, obs: np.ndarray) -> np.ndarray:
+        """The network's input for the raw ``obs`` (with any appended inputs): the hidden
+        columns zeroed, then normalised as in training."""
+        if len(self.hidden_columns):
+            obs = np.array(obs, dtype=np.float64, copy=True)
+            obs[:, self.hidden_columns] = 0.0
         if self.obs_mean is None:
             return obs.astype(np.float32)
         return np.clip((obs - self.obs_mean) / self.obs_std, -self.clip_obs,
@@ -428,7 +446,8 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
                      echo_memory=card.setting("echo_memory"),
                      residual=(residual.model_dump(exclude_none=True) if residual is not None
                                else None),
-                     tie_break=card.setting("tie_break"))
+                     tie_break=card.setting("tie_break"),
+                     hide_inputs=card.setting("hide_inputs"))
 
 
 _ZOO_RUN = re.compile(r"^(?P<env_id>.+)_(?P<exp_id>\d+)$")
@@ -535,7 +554,8 @@ def load_agent_file(path: str | Path, trust: bool = False) -> SB3Policy:
     frames = max(1, int(np.prod(model.observation_space.shape)) // single)
     return SB3Policy(model.policy, mean, var, clip, eps, name=path.stem, frame_stack=frames,
                      action_repeat=int(io.get("action_repeat", 1)), echo_memory=memory,
-                     residual=residual, tie_break=tie_break)
+                     residual=residual, tie_break=tie_break,
+                     hide_inputs=io.get("hide_inputs", ()))
 
 
 def shipped_agents() -> list[str]:

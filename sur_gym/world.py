@@ -66,6 +66,18 @@ def observation_layout(n_beams: int = 1) -> dict[str, slice]:
     return out
 
 
+def observation_columns(names, n_beams: int = 1) -> np.ndarray:
+    """The sorted indices of the named fields of the observation vector (each name a key
+    of :func:`observation_layout`); an unknown name is a ValueError that lists the known."""
+    layout = observation_layout(n_beams)
+    unknown = [n for n in names if n not in layout]
+    if unknown:
+        raise ValueError(f"unknown observation field(s) {unknown}; the fields are "
+                         f"{list(layout)}")
+    return np.array(sorted({i for n in names for i in range(layout[n].start, layout[n].stop)}),
+                    dtype=np.int64)
+
+
 def observation_size(n_beams: int = 1) -> int:
     """Length of the observation vector with ``n_beams`` sensor beams."""
     return max(sl.stop for sl in observation_layout(n_beams).values())

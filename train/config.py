@@ -7,13 +7,21 @@ from typing import Any
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from policies.algos import ALGOS
 from policies.residual import load_base
 from sur_gym.registration import ENV_IDS, LATEST_ENV_ID
 from sur_gym.scenarios import ProceduralLevel, strict_yaml
 from sur_gym.scenarios.errors import validation_lines
+from sur_gym.world import observation_columns
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 ENV_ID = LATEST_ENV_ID  # the YAML block sur-train reads first, where the file has one
@@ -147,6 +155,10 @@ class TrainConfig(_Model):
     # the policy also sees this many nearest points of a sonar point map built from
     # its observations (train/memory.py); 0: off
     echo_memory: int = Field(0, ge=0, le=16)
+    # observation fields (names of sur_gym.world.observation_layout) the network never
+    # sees: zeroed under VecNormalize in training (train/vec_env.HiddenInputsWrapper) and
+    # by the exported agent; the coin, a memory or a base controller still read them
+    hide_inputs: list[str] = []
     # the policy chooses an action every this many control steps of the env and holds it
     # in between (frame skip). Training runs the env at a control period of
     # action_repeat * 0.1 s with as many 0.1 s integration substeps, which is the same
@@ -168,6 +180,12 @@ class TrainConfig(_Model):
     # (train/residual.py); None: a plain policy
     residual: ResidualSpec | None = None
     hyperparams: dict[str, Any] = {}
+
+    @field_validator("hide_inputs")
+    @classmethod
+    def _known_fields(cls, names: list[str]) -> list[str]:
+        observation_columns(names)  # a ValueError naming the unknown field
+        return names
 
     @model_validator(mode="after")
     def _one_curriculum(self) -> TrainConfig:
@@ -317,6 +335,10 @@ def load_config(algo: str, path: str | Path | None = None,
     if len(step) > 1 or (step and plain):
         raise ConfigError(f"{path} [{env_id}]: {' and '.join(plain + step)} cannot be "
                           "combined")
+    # the teacher acts on the observations under VecNormalize, where they are hidden
+    if cfg.pretrain is not None and cfg.hide_inputs:
+        raise ConfigError(f"{path} [{env_id}]: pretrain and hide_inputs cannot be combined "
+                          "(the teacher would not see the hidden fields)")
     # imitation would fit the correction to the teacher's whole action
     if cfg.pretrain is not None and cfg.residual is not None:
         raise ConfigError(f"{path} [{env_id}]: pretrain and residual cannot be combined")

@@ -88,6 +88,7 @@ def _train_multi(seed, timesteps, out_dir, scenario, n_worlds, hyperparams, torc
     cfg = multi_config(hyperparams)
     unsupported = [name for name, on in (("action_repeat", cfg.action_repeat > 1),
                                          ("echo_memory", cfg.echo_memory > 0),
+                                         ("hide_inputs", bool(cfg.hide_inputs)),
                                          ("pretrain", cfg.pretrain is not None),
                                          ("residual", cfg.residual is not None)) if on]
     if unsupported:

@@ -25,6 +25,7 @@ from eval.meta import git_commit_sha
 from policies.agents import read_card
 from policies.algos import algorithm
 from sur_gym.sb3 import SURVecEnv
+from sur_gym.world import observation_columns
 from train.checkpoints import (
     PREFIX,
     AtomicCheckpoint,
@@ -52,6 +53,7 @@ from train.path_gate import PathGate
 from train.progress import ProgressLines, held_out_line, say
 from train.residual import ResidualWrapper
 from train.shaping import HeadingShaping
+from train.vec_env import HiddenInputsWrapper
 
 EVAL_SCENARIO = "procedural-medium"  # held out: drawn from seeds the pool never uses
 EVAL_SEED = 424242
@@ -114,6 +116,15 @@ def _with_inputs(venv, cfg, seed: int):
     return venv
 
 
+def _hidden(venv, cfg):
+    """The config's ``hide_inputs`` zeroed, the last wrapper under ``VecNormalize``: the
+    appended inputs and the shaping read the whole observation."""
+    if not cfg.hide_inputs:
+        return venv
+    n_beams = int(cfg.env_kwargs.get("n_beams", 1))
+    return HiddenInputsWrapper(venv, observation_columns(cfg.hide_inputs, n_beams))
+
+
 def _shaped(venv, cfg, step_s: float):
     """Training-only shaping, after VecMonitor: logged episode returns stay the env's own."""
     if cfg.shaping.path_gate is not None:
@@ -135,12 +146,12 @@ def training_envs(cfg, n_envs: int, seed: int, env_id: str = ENV_ID, source=None
         source = training_source(cfg, seed)
     control = control_kwargs(cfg)  # the policy's control period (action_repeat)
     step_s = control.get("dt_s", cfg.env_kwargs.get("dt_s", BASE_DT_S))
-    env = _shaped(VecMonitor(_with_inputs(SURVecEnv(
+    env = _hidden(_shaped(VecMonitor(_with_inputs(SURVecEnv(
         n_envs, scenario=source, env_id=env_id, **cfg.env_kwargs, **control), cfg, seed)), cfg,
-        step_s)
-    eval_env = _shaped(VecMonitor(_with_inputs(SURVecEnv(
+        step_s), cfg)
+    eval_env = _hidden(_shaped(VecMonitor(_with_inputs(SURVecEnv(
         EVAL_EPISODES, scenario=EVAL_SCENARIO, env_id=env_id, **control), cfg, seed + 1)), cfg,
-        step_s)
+        step_s), cfg)
     return env, eval_env
 
 
@@ -285,7 +296,7 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
     atomic_write(run_dir / "agent_io.json", json.dumps(
         {"algo": algo, "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
          "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror,
-         "tie_break": cfg.tie_break}) + "\n")
+         "tie_break": cfg.tie_break, "hide_inputs": cfg.hide_inputs}) + "\n")
     entry = algorithm(algo)
     cls = entry.model_class()
     restored, done_steps = None, 0
@@ -374,7 +385,8 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
         "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
         "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror,
-        "tie_break": cfg.tie_break, "hyperparams": cfg.model_dump(), "warm_start": warm,
+        "tie_break": cfg.tie_break, "hide_inputs": cfg.hide_inputs,
+        "hyperparams": cfg.model_dump(), "warm_start": warm,
         "pretrain": pretrained})
     env.close()
     eval_env.close()

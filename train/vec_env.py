@@ -43,3 +43,32 @@ class AppendedInputsWrapper(VecEnvWrapper):
             self._restart(obs, dones)
         self.last = self._inputs(obs)
         return self._joined(obs), rewards, dones, infos
+
+
+class HiddenInputsWrapper(VecEnvWrapper):
+    """Zeroes the observation columns ``columns`` (``sur_gym.world.observation_columns``
+    of the config's ``hide_inputs``) in every observation and terminal observation, so
+    that the network never sees those fields: placed under ``VecNormalize``, whose
+    statistics of a column that is always 0 normalise it to 0 again. The agent zeroes the
+    same columns before it normalises (``policies.agents.SB3Policy``). The inputs a
+    wrapper below it appends (the coin, a memory, a base action) are computed from the
+    whole observation, as the agent computes them."""
+
+    def __init__(self, venv, columns: np.ndarray):
+        super().__init__(venv)
+        self.columns = np.asarray(columns, dtype=np.int64)
+
+    def reset(self) -> np.ndarray:
+        obs = np.array(self.venv.reset(), copy=True)  # never write into the env's buffer
+        obs[:, self.columns] = 0.0
+        return obs
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        obs = np.array(obs, copy=True)
+        obs[:, self.columns] = 0.0
+        for i in np.flatnonzero(dones):
+            terminal = np.array(infos[i]["terminal_observation"], copy=True)
+            terminal[self.columns] = 0.0
+            infos[i]["terminal_observation"] = terminal
+        return obs, rewards, dones, infos
