@@ -213,8 +213,8 @@ class SB3Policy(Policy):
     starts the controller afresh for the robots in its mask, and every ``act`` steps it.
 
     With ``tie_break`` (a mirror-equivariant network, :mod:`policies.mirror`) the network
-    also sees a coin, +-1, for the robot's episode: :func:`policies.mirror.episode_coin`
-    of the first observation it acts on after ``reset``.
+    also sees a coin, +-1, for the robot's episode: :func:`policies.mirror.fold_coin` of
+    the first two observations it acts on after ``reset`` (0 on the first).
 
     With ``hide_inputs`` (names of observation fields) those columns of the observation
     are zeroed before normalisation, as the training env's
@@ -305,7 +305,9 @@ class SB3Policy(Policy):
         self._fresh = np.zeros(n, dtype=bool)  # the reset observation is already stacked
         self._held = np.zeros((n, 3))  # action_repeat: the held actions ...
         self._age = np.zeros(n, dtype=np.int64)  # ... and steps since each was chosen
-        self._coin = np.zeros(n)  # tie_break: each robot's coin, 0 until its first act
+        self._coin = np.zeros(n)  # tie_break: each robot's coin, 0 until it is drawn ...
+        self._coin_crc = np.zeros(n, dtype=np.int64)  # ... from the first observations
+        self._coin_seen = np.zeros(n, dtype=np.int64)
         if self._lstm_shape is not None:  # [layers, n, hidden], as predict takes them
             layers, _, hidden = self._lstm_shape
             self._lstm = (np.zeros((layers, n, hidden), dtype=np.float32),
@@ -318,7 +320,9 @@ class SB3Policy(Policy):
         self._fit_batch(n)
         mask = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         self._age[mask] = 0  # choose a new action on the next step
-        self._coin[mask] = 0.0  # drawn from the first observation act() sees
+        self._coin[mask] = 0.0  # drawn from the first observations act() sees
+        self._coin_crc[mask] = 0
+        self._coin_seen[mask] = 0
         if self._lstm_shape is not None:  # the next pass zeroes their LSTM state
             self._start[mask] = True
         if self.memory is not None:  # act() folds the first observation in
@@ -361,9 +365,10 @@ class SB3Policy(Policy):
         if self.tie_break:
             new = self._coin == 0.0
             if new.any():
-                from policies.mirror import episode_coin
+                from policies.mirror import fold_coin
 
-                self._coin[new] = episode_coin(obs[new])
+                self._coin[new], self._coin_crc[new], self._coin_seen[new] = fold_coin(
+                    obs[new], self._coin_crc[new], self._coin_seen[new])
             inputs.append(self._coin[:, None])
         net_input = self.normalise(np.concatenate(inputs, axis=1))
         if self.frame_stack > 1:

@@ -18,7 +18,7 @@ else symmetric: it drives straight, or stops); its previous action, one of its i
 what lets it keep a side once it has turned. With ``tie_break`` the network also sees a
 coin, +-1 per episode, as one more input after the observation, which the reflection
 negates: the policy stays equivariant in (observation, coin), and in an exact tie the
-coin says which side; :func:`episode_coin` is the exported agent's.
+coin says which side; :func:`fold_coin` is the exported agent's.
 
 With ``canonical`` (and ``tie_break``) one pass replaces the two: the network sees the
 observation reflected into the coin's frame (``R o`` when the coin is -1, ``o`` when it is
@@ -64,15 +64,41 @@ def reflection_masks(obs_dim: int, tie_break: bool = False) -> tuple[np.ndarray,
     return keep, input_reflection_signs(obs_dim, tie_break) * keep
 
 
-def episode_coin(obs: np.ndarray) -> np.ndarray:
-    """The exported agent's coin [n] (+-1) for robots starting an episode with
-    observations ``obs`` [n, d]: the parity of a CRC-32 of each observation's bytes. It is
-    reproducible (the same episode, the same coin) and fair over episodes, and no layout
-    can lean on it: a mirror image, a shifted obstacle, another seed give another coin."""
+#: the exported agent's coin is drawn from this many first observations of an episode
+#: (its first action sees the coin 0): the first one alone is the same for every seed
+#: wherever nothing in it is noisy (a robot at rest, no echo: case1_tracking), and a coin
+#: of that one alone gave every episode of such a layout the same side
+COIN_OBSERVATIONS = 2
+
+
+def fold_coin(obs: np.ndarray, crc: np.ndarray, seen: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One more observation ``obs`` [n, d] folded into each robot's coin: returns (the
+    coins [n], +-1 once :data:`COIN_OBSERVATIONS` observations are in, 0 before; the
+    running CRC-32s; the observations folded in). The coin is the parity of a CRC-32 of
+    the observations' bytes: reproducible (the same episode, the same coin) and fair over
+    episodes, and no layout can lean on it: a mirror image, a shifted obstacle, another
+    seed give another coin (from the second observation on, the force noise and the
+    sensor's own differ from seed to seed)."""
     import zlib
 
     rows = np.ascontiguousarray(obs, dtype=np.float64)
-    return np.array([1.0 if zlib.crc32(row.tobytes()) & 1 else -1.0 for row in rows])
+    crc = np.array([zlib.crc32(row.tobytes(), int(c)) for row, c in zip(rows, crc)],
+                   dtype=np.int64)
+    seen = np.asarray(seen, dtype=np.int64) + 1
+    coins = np.where(seen >= COIN_OBSERVATIONS, np.where(crc & 1, 1.0, -1.0), 0.0)
+    return coins, crc, seen
+
+
+def episode_coin(observations: list[np.ndarray]) -> np.ndarray:
+    """The exported agent's coins [n] for robots whose episodes start with
+    ``observations`` (a list of [n, d] arrays, the first :data:`COIN_OBSERVATIONS` count):
+    :func:`fold_coin` over them."""
+    n = len(observations[0])
+    coins, crc, seen = np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    for obs in observations[:COIN_OBSERVATIONS]:
+        coins, crc, seen = fold_coin(obs, crc, seen)
+    return coins
 
 
 def _policy_class():

@@ -129,11 +129,16 @@ def test_the_coin_breaks_a_tie_and_the_policy_stays_mirror_equivariant(tmp_path,
     np.testing.assert_allclose(starboard, port * ACTION_REFLECTION_SIGNS, atol=1e-6)
     lateral = ACTION_REFLECTION_SIGNS < 0
     assert np.abs(port[:, lateral]).max() > 1e-4  # with a coin, a symmetric state turns
-    # the exported agent's own coin: reproducible, and both sides occur
-    coins = episode_coin(obs)
-    assert set(coins) == {-1.0, 1.0} and np.array_equal(coins, episode_coin(obs.copy()))
+    # the exported agent's own coin: 0 for its first action, then drawn from the first
+    # two observations; reproducible, and both sides occur
+    later = obs + rng.normal(size=obs.shape) * 1e-6
+    coins = episode_coin([obs, later])
+    assert set(coins) == {-1.0, 1.0}
+    assert np.array_equal(coins, episode_coin([obs.copy(), later.copy()]))
     agent.reset(obs)
     agent.act(obs)
+    assert np.all(agent._coin == 0.0)
+    agent.act(later)
     np.testing.assert_array_equal(agent._coin, coins)
     # the network's rows per observation: two passes (o and R o), or one
     rows = []
@@ -161,6 +166,34 @@ def test_the_coin_breaks_a_tie_and_the_policy_stays_mirror_equivariant(tmp_path,
         model.policy.canonical = False
         with pytest.raises(AgentLoadError, match="canonical True, the model's False"):
             warm_start(model, None, run / "export")
+
+
+def test_the_agent_coin_differs_between_seeds_where_the_first_observation_does_not():
+    """case1_tracking starts at rest with no echo: the first observation is the same for
+    every seed, so a coin of it alone gives every episode the same side (the shipped mirror
+    agent then failed 8 of 10 by always swimming to one side of the path). Drawn from the
+    first two observations, the coin takes both values over 16 seeds, and the same seed
+    gives the same coin."""
+    from policies.loader import load_policy
+
+    agent = load_policy("ppo")
+    assert agent.tie_break
+    env = gym.make("SUR-Obstacles-v2", scenario="case1_tracking")
+
+    def coin(seed):
+        obs, _ = env.reset(seed=seed)
+        first = obs.copy()
+        agent.reset(obs[None])
+        action = agent.act(obs[None])[0]
+        assert agent._coin[0] == 0.0
+        obs, *_ = env.step(action)
+        agent.act(obs[None])
+        return first, float(agent._coin[0])
+
+    firsts, coins = zip(*(coin(seed) for seed in range(16)))
+    assert all(np.array_equal(f, firsts[0]) for f in firsts)
+    assert set(coins) == {-1.0, 1.0}
+    assert [coin(seed)[1] for seed in range(4)] == list(coins[:4])
 
 
 def test_the_training_coin_is_kept_through_an_episode_and_drawn_anew_at_its_end():
