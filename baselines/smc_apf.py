@@ -39,7 +39,7 @@ import dataclasses
 
 import numpy as np
 
-from baselines.avoidance import EncounterConfig, SideConfig, apf_repulsion
+from baselines.avoidance import YIELD, EncounterConfig, SideConfig, apf_repulsion
 from baselines.base import register_policy
 from baselines.common import Decoded, unit, wrap
 from baselines.controller import AvoidanceConfig, GuidanceConfig, GuidedController
@@ -124,6 +124,12 @@ class SMCAPFConfig:
     hold_depth_band_m: float = 0.08  # a held heading corrects a depth error beyond this
     hold_depth_gain: float = 2.0  # 1/m: climb share of the held direction per m of error
     hold_depth_speed_mps: float = 0.04  # ... creeping at least this fast
+    # while a mover is let pass, turn the held heading back towards the place the wait
+    # began once the current has drifted the robot this far across it (the hull thrusts
+    # only along its heading: held across a current, it drifts, e.g. into a pool wall;
+    # 0: never). Tuned on the dev set (docs/baselines.md)
+    hold_drift_band_m: float = 0.1
+    hold_drift_gain: float = 4.0  # 1/m: weight of the way back per m of drift beyond it
     surface_climb_gain: float = 5.0  # 1/m: climb share allowed per m of depth margin
     guidance: GuidanceConfig = GuidanceConfig()
     # lane_depth_m 0.5: chosen on the dev set (docs/baselines.md, tenth session)
@@ -148,10 +154,13 @@ class SMCAPFPolicy(GuidedController):
         self.shares_sum = np.zeros(2)  # APF, guidance: see avoidance_shares
 
     def _resize_state(self, n: int) -> None:
+        self.hold_anchor = np.zeros((n, 3))  # where each robot's wait for a mover began
+        self.was_yielding = np.zeros(n, dtype=bool)
         self.psi_ref.resize(n)
         self.theta_ref.resize(n)
 
     def _reset_robots(self, mask, dec, scenarios) -> None:
+        self.was_yielding[mask] = False
         self.psi_ref.reset(mask, dec.psi)
         self.theta_ref.reset(mask, dec.theta)
 
@@ -185,6 +194,26 @@ class SMCAPFPolicy(GuidedController):
         correct = level & (np.abs(e_z) > cfg.hold_depth_band_m)
         watch[:, 2] = np.where(correct, np.clip(cfg.hold_depth_gain * e_z, -0.5, 0.5),
                                watch[:, 2])
+        # while a mover is let pass (a wait of up to max_yield_s; a look or a scan needs
+        # its heading and lasts a few seconds), keep the place the wait began: once the
+        # robot has drifted more than hold_drift_band_m across the held heading from it,
+        # turn the heading towards it, so that the thrust along the heading can stem the
+        # drift. The place, not the path: the wait may begin beside the path, in a swerve
+        yielding = block["mode"] == YIELD
+        self.hold_anchor = np.where((yielding & ~self.was_yielding)[:, None], dec.pos,
+                                    self.hold_anchor)
+        self.was_yielding = yielding
+        if cfg.hold_drift_band_m > 0 and yielding.any():
+            w_h = watch[:, :2]
+            size = np.linalg.norm(w_h, axis=1, keepdims=True)
+            along = unit(w_h)
+            back_h = (self.hold_anchor - dec.pos)[:, :2]
+            across = back_h - np.einsum("ni,ni->n", back_h, along)[:, None] * along
+            drift = np.linalg.norm(across, axis=1)
+            turn = yielding & (drift > cfg.hold_drift_band_m)
+            weight = cfg.hold_drift_gain * (drift - cfg.hold_drift_band_m)
+            turned = unit(along + weight[:, None] * unit(across))
+            watch[:, :2] = np.where(turn[:, None], turned * size, w_h)
         return surface_guard(unit(watch), dec.depth, self.avoidance.min_depth_m,
                              cfg.surface_climb_gain)
 
@@ -262,7 +291,7 @@ class SMCAPFPolicy(GuidedController):
 #: The paper's method alone (``smc-apf-paper``): the switches of our additions off - no
 #: sonar map (the obstacle is what the current reading shows), no look round before
 #: choosing a side, no vertical probe-and-climb. docs/baselines.md lists what remains.
-PAPER_ONLY = SMCAPFConfig(avoidance=AvoidanceConfig(
+PAPER_ONLY = SMCAPFConfig(hold_drift_band_m=0.0, avoidance=AvoidanceConfig(
     memory=MemoryConfig(persistent=False),
     side=dataclasses.replace(SIDES, scan_rad=0.0, whole_echo=False), vertical=None))
 

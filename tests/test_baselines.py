@@ -321,3 +321,29 @@ def test_smc_apf_crosses_a_shuttles_lane_without_lingering_beside_the_next_post(
                 outcomes.append((info["reached"], info["collision"]))
                 break
     assert outcomes == [(True, False), (False, True)]
+
+
+def test_smc_apf_waiting_for_a_mover_in_a_cross_current_keeps_off_the_pool_wall():
+    """A dev condition (pool_obstacles mirrored, in a 0.08 m/s current towards 135 deg:
+    across the first leg, towards the near wall; no leaderboard or test layout): the shuttle
+    is seen at the start and let pass, and the hull, which thrusts only along its held
+    heading, drifts sideways meanwhile. With the drift guard (the held heading turned back
+    towards the place the wait began, hold_drift_band_m) it reaches the target in both
+    episodes; without it (0) it is carried into the wall within 11 s."""
+    from sur_gym.scenarios.variants import mirrored, with_current
+
+    scenario = with_current(mirrored(load_scenario("pool_obstacles")), 0.08, 135.0)
+    outcomes = []
+    for band in (SMCAPFConfig().hold_drift_band_m, 0.0):
+        policy = SMCAPFPolicy(dataclasses.replace(SMCAPFConfig(), hold_drift_band_m=band))
+        env = gym.make("SUR-Obstacles-v2", scenario=scenario)
+        for seed in (90000, 90001):
+            obs, _ = env.reset(seed=seed)
+            policy.reset(obs[None])
+            while True:
+                obs, _, terminated, truncated, info = env.step(policy.act(obs[None])[0])
+                if terminated or truncated:
+                    outcomes.append((band > 0, info["reached"], info["collision"],
+                                     info["time_s"] < 11.0))
+                    break
+    assert outcomes == [(True, True, False, False)] * 2 + [(False, False, True, True)] * 2
