@@ -46,11 +46,11 @@ from sur_gym.world import observation_columns, observation_layout
 
 AGENTS_DIR = Path(__file__).resolve().parent.parent / "agents"
 # residual agents correct SMC-APF's commands (train/residual.py); the plain ones act alone
-SHIPPED = {"ppo": "ppo-v6", "sac": "sac-v0", "ppo-residual": "ppo-residual-v0",
+SHIPPED = {"ppo": "ppo-v7", "sac": "sac-v0", "ppo-residual": "ppo-residual-v0",
            "sac-residual": "sac-residual-v0"}
 # earlier agents, loadable by name for reproducing old numbers, not on the leaderboard
 ARCHIVED = {"ppo-v0": "ppo-v0", "ppo-v1": "ppo-v1", "ppo-v2": "ppo-v2", "ppo-v3": "ppo-v3",
-            "ppo-v4": "ppo-v4", "ppo-v5": "ppo-v5"}
+            "ppo-v4": "ppo-v4", "ppo-v5": "ppo-v5", "ppo-v6": "ppo-v6"}
 # shared-parameter multi-robot agents (``sur-train --multi``): the same network and folder
 # format, a valid single-robot policy too, but shipped for and evaluated in the
 # leaderboard's multi-robot section only (docs/multi.md)

@@ -34,7 +34,7 @@ from train.config import HYPERPARAMS_DIR, load_config
 from train.run import configure_threads, new_model, training_envs, wrap_vec_env
 
 #: name -> (algorithm, env id block, hyperparameter file)
-TRAIN_ROWS = {"ppo": ("ppo", "SUR-Obstacles-v2", HYPERPARAMS_DIR / "ppo-coin-e4-v2.yml"),
+TRAIN_ROWS = {"ppo": ("ppo", "SUR-Obstacles-v2", HYPERPARAMS_DIR / "ppo-coin-e4-v2-paper50.yml"),
               "ppo-plain": ("ppo", "SUR-Obstacles-v1", HYPERPARAMS_DIR / "ppo.yml"),
               "ppo-16env": ("ppo", "SUR-Obstacles-v0", HYPERPARAMS_DIR / "ppo.yml"),
               "sac": ("sac", "SUR-Obstacles-v1", HYPERPARAMS_DIR / "sac.yml")}
