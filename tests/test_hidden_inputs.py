@@ -8,6 +8,7 @@ import pytest
 
 from policies.agents import load_agent_file, read_card
 from policies.loader import load_policy
+from policies.mirror import COIN_OBSERVATIONS
 from sur_gym.sb3 import SURVecEnv
 from sur_gym.world import observation_columns, observation_layout
 from tests.test_train import PPO_HYPER, SMALL
@@ -92,7 +93,8 @@ def test_an_agent_trained_with_hidden_inputs_never_reads_them(tmp_path):
 
         def action(o, agent=agent, first=obs):
             agent.reset(first)
-            agent.act(first)  # the coin, drawn from the first observation, is then kept
+            for _ in range(COIN_OBSERVATIONS):  # the coin, drawn from these, is then kept
+                agent.act(first)
             return agent.act(o)
 
         base = action(obs)
