@@ -155,12 +155,10 @@ class SMCAPFPolicy(GuidedController):
 
     def _resize_state(self, n: int) -> None:
         self.hold_anchor = np.zeros((n, 3))  # where each robot's wait for a mover began
-        self.was_yielding = np.zeros(n, dtype=bool)
         self.psi_ref.resize(n)
         self.theta_ref.resize(n)
 
     def _reset_robots(self, mask, dec, scenarios) -> None:
-        self.was_yielding[mask] = False
         self.psi_ref.reset(mask, dec.psi)
         self.theta_ref.reset(mask, dec.theta)
 
@@ -200,9 +198,8 @@ class SMCAPFPolicy(GuidedController):
         # turn the heading towards it, so that the thrust along the heading can stem the
         # drift. The place, not the path: the wait may begin beside the path, in a swerve
         yielding = block["mode"] == YIELD
-        self.hold_anchor = np.where((yielding & ~self.was_yielding)[:, None], dec.pos,
-                                    self.hold_anchor)
-        self.was_yielding = yielding
+        began = yielding & (self.encounter.t_yield == 0.0)  # the wait's first step
+        self.hold_anchor = np.where(began[:, None], dec.pos, self.hold_anchor)
         if cfg.hold_drift_band_m > 0 and yielding.any():
             w_h = watch[:, :2]
             size = np.linalg.norm(w_h, axis=1, keepdims=True)
