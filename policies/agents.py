@@ -64,7 +64,8 @@ class AgentLoadError(ValueError):
 
 # ----- the card --------------------------------------------------------------------------
 Sha256 = Annotated[str, StringConstraints(pattern=r"^[0-9a-f]{64}$")]
-_CARD_INPUTS = {"frame_stack": 1, "action_repeat": 1, "echo_memory": 0, "residual": None,
+#: the act-time settings of a card (and of a run's agent_io.json) and their defaults
+CARD_INPUTS = {"frame_stack": 1, "action_repeat": 1, "echo_memory": 0, "residual": None,
                 "mirror": False, "tie_break": False, "hide_inputs": []}
 
 
@@ -109,7 +110,7 @@ class AgentCard(BaseModel):
         if missing:
             raise ValueError(f"sha256: no checksum of {sorted(missing)}: the files cannot be "
                              "verified (re-export the agent with train.export)")
-        for name in _CARD_INPUTS:
+        for name in CARD_INPUTS:
             if self.hyperparams is not None and name in self.hyperparams:
                 trained = self.hyperparams[name]
                 claimed = self.setting(name)
@@ -121,7 +122,7 @@ class AgentCard(BaseModel):
                     claimed = claimed.model_dump(exclude_none=True)
                     if "config" not in trained:
                         claimed.pop("config", None)
-                if (trained if trained is not None else _CARD_INPUTS[name]) != claimed:
+                if (trained if trained is not None else CARD_INPUTS[name]) != claimed:
                     raise ValueError(f"{name}: the card says {claimed!r}, its training config "
                                      f"(hyperparams.{name}) {trained!r}")
         observation_columns(self.setting("hide_inputs"))  # unknown field: a ValueError
@@ -134,7 +135,7 @@ class AgentCard(BaseModel):
     def setting(self, name: str) -> Any:
         """An act-time setting, its default where the card leaves it out."""
         value = getattr(self, name)
-        return _CARD_INPUTS[name] if value is None else value
+        return CARD_INPUTS[name] if value is None else value
 
 
 def read_card(card_file: Path) -> AgentCard:

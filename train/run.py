@@ -22,7 +22,7 @@ import numpy as np
 
 from eval.atomic import atomic_write
 from eval.meta import git_commit_sha
-from policies.agents import read_card
+from policies.agents import CARD_INPUTS, read_card
 from policies.algos import algorithm
 from sur_gym.sb3 import SURVecEnv
 from sur_gym.world import observation_columns
@@ -114,6 +114,17 @@ def _with_inputs(venv, cfg, seed: int):
         venv = ResidualWrapper(venv, cfg.residual.base, cfg.residual.scale,
                                cfg.residual.config)
     return venv
+
+
+def act_settings(cfg) -> dict[str, Any]:
+    """What an agent of this run needs to act like the run (:data:`CARD_INPUTS`): the
+    exported card's settings and the run's ``agent_io.json`` (read by load_agent_file)."""
+    def value(name: str) -> Any:
+        if name == "residual":
+            return (cfg.residual.model_dump(exclude_none=True) if cfg.residual is not None
+                    else None)
+        return getattr(cfg, name)
+    return {name: value(name) for name in CARD_INPUTS}
 
 
 def _hidden(venv, cfg):
@@ -292,11 +303,8 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
     source = training_source(cfg, seed)
     raw_env, eval_env = training_envs(cfg, n_envs, seed, env_id, source=source)
     # what an SB3 zip of this run needs to act like the run (read by load_agent_file)
-    residual = cfg.residual.model_dump(exclude_none=True) if cfg.residual is not None else None
-    atomic_write(run_dir / "agent_io.json", json.dumps(
-        {"algo": algo, "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
-         "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror,
-         "tie_break": cfg.tie_break, "hide_inputs": cfg.hide_inputs}) + "\n")
+    atomic_write(run_dir / "agent_io.json",
+                 json.dumps({"algo": algo, **act_settings(cfg)}) + "\n")
     entry = algorithm(algo)
     cls = entry.model_class()
     restored, done_steps = None, 0
@@ -383,10 +391,7 @@ def _train_one(algo, seed, out, timesteps, hyperparams, resume, eval_freq, check
         "name": algo, "version": "0", "env_id": env_id, "seed": seed,
         "timesteps": int(model.num_timesteps),
         "train_wall_time_s": round(wall, 1), "commit": summary["commit"],
-        "frame_stack": cfg.frame_stack, "action_repeat": cfg.action_repeat,
-        "echo_memory": cfg.echo_memory, "residual": residual, "mirror": cfg.mirror,
-        "tie_break": cfg.tie_break, "hide_inputs": cfg.hide_inputs,
-        "hyperparams": cfg.model_dump(), "warm_start": warm,
+        **act_settings(cfg), "hyperparams": cfg.model_dump(), "warm_start": warm,
         "pretrain": pretrained})
     env.close()
     eval_env.close()
