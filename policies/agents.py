@@ -205,8 +205,8 @@ class SB3Policy(Policy):
 
     With ``echo_memory`` k > 0 the network also sees the k nearest points of a sonar point
     map built from the robot's observations (:mod:`policies.memory`), as the training env's
-    :class:`~train.memory.EchoMemoryWrapper` appended them; ``reset`` forgets a robot's
-    map, and every ``act`` folds the observation in.
+    :class:`~train.memory.EchoMemoryWrapper` appended them (after the coin, if any);
+    ``reset`` forgets a robot's map, and every ``act`` folds the observation in.
 
     With ``residual`` (``{"base": name, "scale": s}``, :mod:`policies.residual`) the network
     also sees the base controller's action (after the memory features) and its output is a
@@ -214,8 +214,9 @@ class SB3Policy(Policy):
     starts the controller afresh for the robots in its mask, and every ``act`` steps it.
 
     With ``tie_break`` (a mirror-equivariant network, :mod:`policies.mirror`) the network
-    also sees a coin, +-1, for the robot's episode: :func:`policies.mirror.fold_coin` of
-    the first two observations it acts on after ``reset`` (0 on the first).
+    also sees a coin, +-1, for the robot's episode, right after the observation (before
+    any memory features, as train/run.py appends them): :func:`policies.mirror.fold_coin`
+    of the first two observations it acts on after ``reset`` (0 on the first).
 
     With ``hide_inputs`` (names of observation fields) those columns of the observation
     are zeroed before normalisation, as the training env's
@@ -257,10 +258,11 @@ class SB3Policy(Policy):
         if self.action_repeat < 1 or (self.action_repeat > 1 and int(frame_stack) > 1):
             raise AgentLoadError(f"{name}: action_repeat must be >= 1 and cannot be combined "
                                  f"with frame_stack, got {action_repeat} and {frame_stack}")
-        if self.tie_break and (self.memory is not None or self.residual is not None
-                               or int(frame_stack) > 1 or self.action_repeat > 1):
-            raise AgentLoadError(f"{name}: tie_break is the mirror policy's input alone: no "
-                                 "echo_memory, residual, frame_stack or action_repeat")
+        if self.tie_break and (self.residual is not None or int(frame_stack) > 1
+                               or self.action_repeat > 1):
+            raise AgentLoadError(f"{name}: tie_break is the mirror policy's input (beside "
+                                 "echo_memory at most): no residual, frame_stack or "
+                                 "action_repeat")
         if (self.memory is not None or self.residual is not None) and (
                 int(frame_stack) > 1 or self.action_repeat > 1):
             raise AgentLoadError(f"{name}: echo_memory and residual cannot be combined with "
@@ -288,8 +290,8 @@ class SB3Policy(Policy):
         self._fit_batch(0)
 
     def _extra_inputs(self) -> int:
-        """Inputs after the observation: memory features, then the base action; or the
-        coin."""
+        """Inputs after the observation: the coin, then memory features, then the base
+        action (the order of train/run.py's ``_with_inputs``)."""
         return ((self.memory.size if self.memory is not None else 0)
                 + (3 if self.residual is not None else 0) + int(self.tie_break))
 
@@ -357,12 +359,7 @@ class SB3Policy(Policy):
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = self.check_obs(obs)
         self._fit_batch(len(obs))
-        inputs = [obs]
-        if self.memory is not None:
-            inputs.append(self.memory.update(obs))
-        if self.residual is not None:
-            base_action = self.residual.act(obs)
-            inputs.append(base_action)
+        inputs = [obs]  # then what training appended, in its order (train/run.py)
         if self.tie_break:
             new = self._coin == 0.0
             if new.any():
@@ -371,6 +368,11 @@ class SB3Policy(Policy):
                 self._coin[new], self._coin_crc[new], self._coin_seen[new] = fold_coin(
                     obs[new], self._coin_crc[new], self._coin_seen[new])
             inputs.append(self._coin[:, None])
+        if self.memory is not None:
+            inputs.append(self.memory.update(obs))
+        if self.residual is not None:
+            base_action = self.residual.act(obs)
+            inputs.append(base_action)
         net_input = self.normalise(np.concatenate(inputs, axis=1))
         if self.frame_stack > 1:
             net_input = self._stacked(net_input)
@@ -430,6 +432,12 @@ def load_agent_dir(path: str | Path, name: str | None = None) -> SB3Policy:
         from policies.mirror import mirror_policy_class
 
         cls = mirror_policy_class()
+        # the network reflects as many memory points as the agent feeds it
+        points = kwargs.get("memory_points", 0)
+        if points != card.setting("echo_memory"):
+            raise AgentLoadError(f"{path / 'card.json'}: policy_kwargs.memory_points "
+                                 f"{points!r} and echo_memory {card.setting('echo_memory')} "
+                                 "differ (the mirror network reflects the memory's points)")
     try:
         policy = cls(obs_space, act_space, lambda _: 0.0, **kwargs)
     except Exception as err:  # policy_kwargs the policy class does not take

@@ -27,6 +27,10 @@ from sur_gym.sensor import SensorConfig
 from sur_gym.world import observation_layout
 
 FEATURES_PER_POINT = 4  # body-frame offset (3) and a valid flag
+#: one point's features in the mirror image (across the robot's vertical x-z plane, as
+#: :mod:`sur_gym.symmetry`): the port offset y changes sign; x forward, z up and the flag
+#: stay (tests/test_mirror_memory.py checks it on an episode and its mirror image)
+POINT_REFLECTION_SIGNS = (1.0, -1.0, 1.0, 1.0)
 
 
 class EchoMemoryFeatures:

@@ -27,41 +27,68 @@ observation reflected into the coin's frame (``R o`` when the coin is -1, ``o`` 
 exactly as the two-pass one, and no less general: an equivariant policy is fixed by what
 it does for the coin +1, which is what g learns. Half the arithmetic per step and per
 update.
+
+With ``memory_points`` k > 0 (``echo_memory: k``, :mod:`policies.memory`) the network also
+sees the k nearest points of the sonar point map, 4 numbers each (body-frame offset x, y,
+z and a valid flag), whose reflection negates each point's y
+(:data:`policies.memory.POINT_REFLECTION_SIGNS`). The network's input is laid out as the
+training env appends it (train/run.py ``_with_inputs``) and the exported agent builds it
+(:class:`policies.agents.SB3Policy`): ``[observation | coin (tie_break) | memory
+features]`` (:func:`input_layout`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from policies.memory import FEATURES_PER_POINT, POINT_REFLECTION_SIGNS
 from sur_gym.symmetry import ACTION_REFLECTION_SIGNS, heading_entries, observation_reflection_signs
 from sur_gym.world import OBS_BASE_SIZE, observation_size
 
 
-def _beams(obs_dim: int, tie_break: bool) -> int:
-    """Beams of the plain observation in an input of size ``obs_dim`` (with
-    ``tie_break`` followed by the coin); memory, residual or stacked inputs have no
-    reflection defined here."""
-    coins = int(tie_break)
-    n_beams = obs_dim - coins - OBS_BASE_SIZE
-    if n_beams < 1 or observation_size(n_beams) + coins != obs_dim:
-        raise ValueError(f"a mirror-equivariant policy takes the plain observation"
-                         f"{' and a coin' if coins else ''}, got {obs_dim} inputs")
-    return n_beams
+def input_layout(obs_dim: int, tie_break: bool = False, memory_points: int = 0
+                 ) -> dict[str, slice | int]:
+    """Where the parts of a mirror network's input of size ``obs_dim`` lie: ``n_beams``,
+    and the slices ``observation``, ``coin`` (empty without ``tie_break``) and ``memory``
+    (``memory_points`` points of :data:`~policies.memory.FEATURES_PER_POINT` features,
+    empty for 0), in this order. A size that is not such an input (residual or stacked
+    inputs have no reflection defined here) is a ``ValueError``."""
+    coins, points = int(tie_break), int(memory_points)
+    memory = points * FEATURES_PER_POINT
+    n_beams = obs_dim - coins - memory - OBS_BASE_SIZE
+    if points < 0 or n_beams < 1 or observation_size(n_beams) + coins + memory != obs_dim:
+        parts = ["the plain observation", *(["a coin"] if coins else []),
+                 *([f"{points} memory points ({memory} features)"] if points else [])]
+        raise ValueError(f"a mirror-equivariant policy takes {', '.join(parts)}, got "
+                         f"{obs_dim} inputs")
+    size = observation_size(n_beams)
+    return {"n_beams": n_beams, "observation": slice(0, size),
+            "coin": slice(size, size + coins),
+            "memory": slice(size + coins, size + coins + memory)}
 
 
-def input_reflection_signs(obs_dim: int, tie_break: bool = False) -> np.ndarray:
+def _beams(obs_dim: int, tie_break: bool, memory_points: int = 0) -> int:
+    """Beams of the observation in a mirror network's input (:func:`input_layout`)."""
+    return int(input_layout(obs_dim, tie_break, memory_points)["n_beams"])
+
+
+def input_reflection_signs(obs_dim: int, tie_break: bool = False,
+                           memory_points: int = 0) -> np.ndarray:
     """[obs_dim] +-1: the reflection of the network's input, the observation's
-    (:func:`sur_gym.symmetry.observation_reflection_signs`), then the coin's (-1)."""
-    return np.concatenate([observation_reflection_signs(_beams(obs_dim, tie_break)),
-                           -np.ones(int(tie_break))])
+    (:func:`sur_gym.symmetry.observation_reflection_signs`), then the coin's (-1), then
+    each memory point's (:data:`policies.memory.POINT_REFLECTION_SIGNS`: y negated)."""
+    n_beams = _beams(obs_dim, tie_break, memory_points)
+    return np.concatenate([observation_reflection_signs(n_beams), -np.ones(int(tie_break)),
+                           np.tile(POINT_REFLECTION_SIGNS, int(memory_points))])
 
 
-def reflection_masks(obs_dim: int, tie_break: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def reflection_masks(obs_dim: int, tie_break: bool = False, memory_points: int = 0
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """(keep, reflect): multipliers of an input of size ``obs_dim`` for the direct and
     the reflected pass (the heading entries 0 in both)."""
     keep = np.ones(obs_dim)
-    keep[heading_entries(_beams(obs_dim, tie_break))] = 0.0
-    return keep, input_reflection_signs(obs_dim, tie_break) * keep
+    keep[heading_entries(_beams(obs_dim, tie_break, memory_points))] = 0.0
+    return keep, input_reflection_signs(obs_dim, tie_break, memory_points) * keep
 
 
 #: the exported agent's coin is drawn from this many first observations of an episode
@@ -111,7 +138,7 @@ def _policy_class():
         docstring). Gaussian actions only (no gSDE)."""
 
         def __init__(self, observation_space, action_space, *args, tie_break: bool = False,
-                     canonical: bool = False, **kwargs):
+                     canonical: bool = False, memory_points: int = 0, **kwargs):
             super().__init__(observation_space, action_space, *args, **kwargs)
             if not isinstance(self.action_dist, DiagGaussianDistribution):
                 raise ValueError("MirrorActorCriticPolicy needs a Gaussian action "
@@ -119,8 +146,11 @@ def _policy_class():
             if canonical and not tie_break:
                 raise ValueError("canonical needs tie_break: the coin says which frame")
             self.tie_break, self.canonical = bool(tie_break), bool(canonical)
-            keep, reflect = reflection_masks(int(np.prod(observation_space.shape)),
-                                             self.tie_break)
+            self.memory_points = int(memory_points)
+            obs_dim = int(np.prod(observation_space.shape))
+            layout = input_layout(obs_dim, self.tie_break, self.memory_points)
+            self.coin_index = layout["coin"].start  # read in canonical mode
+            keep, reflect = reflection_masks(obs_dim, self.tie_break, self.memory_points)
             self.register_buffer("obs_keep", th.as_tensor(keep, dtype=th.float32))
             self.register_buffer("obs_reflect", th.as_tensor(reflect, dtype=th.float32))
             self.register_buffer("act_reflect",
@@ -128,7 +158,7 @@ def _policy_class():
 
         def _get_constructor_parameters(self):
             return {**super()._get_constructor_parameters(), "tie_break": self.tie_break,
-                    "canonical": self.canonical}
+                    "canonical": self.canonical, "memory_points": self.memory_points}
 
         def _network(self, inputs):
             features = self.extract_features(inputs)
@@ -142,8 +172,9 @@ def _policy_class():
         def _mean_and_value(self, obs):
             obs = obs.float()
             if self.canonical:
-                # the coin (last input; normalised with a zero mean, so its sign is kept)
-                flip = obs[:, -1:] < 0
+                # the coin (after the observation, before any memory features; normalised
+                # with a zero mean, so its sign is kept)
+                flip = obs[:, self.coin_index:self.coin_index + 1] < 0
                 mean, value = self._network(obs * th.where(flip, self.obs_reflect,
                                                            self.obs_keep))
                 return th.where(flip, mean * self.act_reflect, mean), value

@@ -83,7 +83,8 @@ def test_a_mirror_agent_acts_as_the_mirror_image_of_itself(tmp_path):
     other = load_agent_dir(plain / "runs" / "ppo" / "seed0" / "export")
     assert not np.allclose(other.act(obs * signs), other.act(obs) * ACTION_REFLECTION_SIGNS,
                            atol=1e-4)
-    for extra in ("  echo_memory: 4\n", "  frame_stack: 2\n"):
+    # (echo_memory it takes: tests/test_mirror_memory.py)
+    for extra in ("  residual: {base: pid, scale: 0.5}\n", "  frame_stack: 2\n"):
         bad = tmp_path / "bad.yml"
         bad.write_text(path.read_text().replace("  mirror: true\n", "  mirror: true\n" + extra))
         with pytest.raises(ConfigError, match="mirror needs"):

@@ -139,7 +139,8 @@ class TrainConfig(_Model):
     # the policy sees this many consecutive (normalised) observations, newest last
     # (SB3's VecFrameStack): a memory of the single range beam's recent readings
     frame_stack: int = Field(1, ge=1, le=64)
-    # a mirror-equivariant policy (policies/mirror.py; PPO, the plain observation only)
+    # a mirror-equivariant policy (policies/mirror.py; PPO, on the observation and any
+    # echo_memory points; no residual or frame_stack)
     mirror: bool = False
     # with mirror: the policy also sees a coin (+-1) drawn at each episode start, which the
     # reflection negates, so that an exactly symmetric state has a side to take
@@ -316,11 +317,14 @@ def load_config(algo: str, path: str | Path | None = None,
     # frame_stack and action_repeat change what one policy step sees or spans; each works
     # alone, and echo_memory, pretrain and residual assume neither (one 0.1 s step, one
     # observation)
-    if cfg.mirror and (cfg.echo_memory or cfg.residual is not None or cfg.frame_stack > 1
+    # the mirror network reflects the observation, the coin and the memory's points
+    # (policies/mirror.py); a base action or stacked frames it has no reflection for
+    if cfg.mirror and (cfg.residual is not None or cfg.frame_stack > 1
                        or cfg.policy != "MlpPolicy"
                        or cfg.hyperparams.get("use_sde")):
-        raise ConfigError(f"{path} [{env_id}]: mirror needs the MlpPolicy on the plain "
-                          "observation: no echo_memory, residual, frame_stack or use_sde")
+        raise ConfigError(f"{path} [{env_id}]: mirror needs the MlpPolicy on the observation "
+                          "(with the coin and echo_memory if set): no residual, frame_stack "
+                          "or use_sde")
     if cfg.tie_break and not cfg.mirror:
         raise ConfigError(f"{path} [{env_id}]: tie_break is an input of the mirror-equivariant "
                           "policy: it needs mirror: true")

@@ -2,7 +2,8 @@
 :mod:`policies.mirror`): the observation statistics keep a zero mean in the entries a
 reflection negates, so that negating them in normalised space is the reflection of the
 raw observation; with ``tie_break: true`` every robot also sees a coin for its episode
-(:func:`coin_wrapper`)."""
+(:func:`coin_wrapper`); with ``echo_memory`` the point map's features follow (their y
+offsets are among the negated entries)."""
 
 from __future__ import annotations
 
@@ -28,10 +29,13 @@ class ReflectedRunningMeanStd(RunningMeanStd):
         self.mean[self.odd] = 0.0
 
 
-def reflect_statistics(normalized, tie_break: bool = False) -> None:
+def reflect_statistics(normalized, tie_break: bool = False, memory_points: int = 0) -> None:
     """Give a fresh ``VecNormalize`` statistics whose mean stays 0 where a reflection
-    negates the input (with ``tie_break`` the coin after the observation too)."""
-    odd = input_reflection_signs(int(normalized.obs_rms.mean.shape[0]), tie_break) < 0
+    negates the input (with ``tie_break`` the coin after the observation too, with
+    ``memory_points`` each memory point's y offset after that:
+    :func:`policies.mirror.input_layout`)."""
+    odd = input_reflection_signs(int(normalized.obs_rms.mean.shape[0]), tie_break,
+                                 memory_points) < 0
     normalized.obs_rms = ReflectedRunningMeanStd(odd, normalized.obs_rms)
 
 

@@ -89,6 +89,9 @@ def _train_multi(seed, timesteps, out_dir, scenario, n_worlds, hyperparams, torc
     unsupported = [name for name, on in (("action_repeat", cfg.action_repeat > 1),
                                          ("echo_memory", cfg.echo_memory > 0),
                                          ("hide_inputs", bool(cfg.hide_inputs)),
+                                         # the network below is cfg.policy: a mirror
+                                         # one (and its coin) would be dropped silently
+                                         ("mirror", cfg.mirror),
                                          ("pretrain", cfg.pretrain is not None),
                                          ("residual", cfg.residual is not None)) if on]
     if unsupported:

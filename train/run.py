@@ -94,16 +94,17 @@ def wrap_vec_env(venv, cfg, stats_file: Path | None = None):
         if cfg.mirror:
             from train.mirror import reflect_statistics
 
-            reflect_statistics(normalized, cfg.tie_break)
+            reflect_statistics(normalized, cfg.tie_break, cfg.echo_memory)
     if cfg.frame_stack > 1:
         return VecFrameStack(normalized, cfg.frame_stack), normalized
     return normalized, normalized
 
 
 def _with_inputs(venv, cfg, seed: int):
-    """The obstacle memory (train/memory.py), then the base controller (train/residual.py),
-    or the mirror policy's coin (train/mirror.py): the order of the extra inputs in
-    :class:`policies.agents.SB3Policy`."""
+    """The mirror policy's coin (train/mirror.py), then the obstacle memory
+    (train/memory.py), then the base controller (train/residual.py), each appended after
+    the inputs before it: the order of the extra inputs in
+    :class:`policies.agents.SB3Policy` and :func:`policies.mirror.input_layout`."""
     if cfg.tie_break:
         from train.mirror import coin_wrapper
 
@@ -174,10 +175,13 @@ def new_model(algo: str, cfg, env, seed: int, tensorboard_log: str | None = None
         from policies.mirror import mirror_policy_class
 
         policy = mirror_policy_class()
-    if cfg.tie_break:
-        hyperparams["policy_kwargs"] = {**hyperparams.get("policy_kwargs", {}),
-                                        "tie_break": True,
-                                        **({"canonical": True} if cfg.canonical else {})}
+        # the mirror network's inputs (policies.mirror.input_layout); only what is set, so
+        # that the policy_kwargs of a run without them stay as they were
+        extra = {**({"tie_break": True} if cfg.tie_break else {}),
+                 **({"canonical": True} if cfg.canonical else {}),
+                 **({"memory_points": cfg.echo_memory} if cfg.echo_memory else {})}
+        if extra:
+            hyperparams["policy_kwargs"] = {**hyperparams.get("policy_kwargs", {}), **extra}
     return algorithm(algo).model_class()(policy, env, seed=seed, verbose=0, device="cpu",
                                          tensorboard_log=tensorboard_log, **hyperparams)
 
