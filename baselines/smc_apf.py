@@ -132,9 +132,11 @@ class SMCAPFConfig:
     hold_drift_gain: float = 4.0  # 1/m: weight of the way back per m of drift beyond it
     surface_climb_gain: float = 5.0  # 1/m: climb share allowed per m of depth margin
     guidance: GuidanceConfig = GuidanceConfig()
-    # lane_depth_m 0.5: chosen on the dev set (docs/baselines.md, tenth session)
+    # lane_depth_m 0.5 (tenth session) and cross_drift_share 0.6 (sixteenth): chosen on the
+    # dev set (docs/baselines.md)
     avoidance: AvoidanceConfig = AvoidanceConfig(
-        side=SIDES, encounter=EncounterConfig(lane_depth_m=0.5), vertical=VerticalConfig())
+        side=SIDES, encounter=EncounterConfig(lane_depth_m=0.5, cross_drift_share=0.6),
+        vertical=VerticalConfig())
 
 
 class SMCAPFPolicy(GuidedController):

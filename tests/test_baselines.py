@@ -1,6 +1,7 @@
 """Classical baselines: stability condition, convergence, smoothness, success, bad input."""
 
 import dataclasses
+import math
 
 import gymnasium as gym
 import numpy as np
@@ -347,3 +348,52 @@ def test_smc_apf_waiting_for_a_mover_in_a_cross_current_keeps_off_the_pool_wall(
                                      info["time_s"] < 11.0))
                     break
     assert outcomes == [(True, True, False, False)] * 2 + [(False, False, True, True)] * 2
+
+
+def _first_verdicts(scenario, config: SMCAPFConfig, seeds) -> list[tuple[bool, float]]:
+    """Per episode: did the encounter ever let the obstacle pass as a mover (YIELD), and
+    the line-of-sight rate it measured for it (m/s, + receding)."""
+    from baselines.avoidance import YIELD
+
+    out = []
+    for seed in seeds:
+        policy = SMCAPFPolicy(config)
+        env = gym.make("SUR-Obstacles-v2", scenario=scenario)
+        obs, info = env.reset(seed=seed)
+        policy.reset(obs[None], [info])
+        yielded, rate = False, 0.0
+        while True:
+            obs, _, terminated, truncated, info = env.step(policy.act(obs[None])[0])
+            if policy.encounter.mode[0] == YIELD and not yielded:
+                yielded, rate = True, float(policy.encounter.rate[0])
+            if terminated or truncated:
+                break
+        out.append((yielded, rate))
+    return out
+
+
+def test_smc_apf_does_not_read_an_off_axis_post_as_receding_while_a_current_drifts_it():
+    """A static post 17 degrees to starboard of the heading (inside the 22.5-degree half
+    cone) and a 0.05 m/s current to port: while the robot looks at the post it drifts
+    away from it, and the echo, placed on the beam's axis by the prediction, seems to
+    recede (+0.04 m/s) until the post leaves the cone's edge. With the threshold raised by
+    the cross-drift share the look calls it static; without (0) it is let pass as a mover
+    moving away, and its stored points are then forgotten."""
+    from sur_gym.scenarios import validate_scenario_dict
+
+    scenario = validate_scenario_dict({
+        "schema": "sur-scenario/1", "name": "off_axis_post", "bounds": {"type": "open_water"},
+        "robots": [{"name": "sur0", "path_m": [[0, 0, -1], [6, 0, -1]]}],
+        "obstacles": [{"type": "cylinder", "name": "P", "center_m": [2.2, -0.6, -1.5],
+                       "radius_m": 0.1, "height_m": 3.0}],
+        "disturbance": {"current": {"speed_mps": 0.05, "direction_rad": math.pi / 2}},
+        "time_limit_s": 60.0})
+    cfg = SMCAPFConfig()
+    assert cfg.avoidance.encounter.cross_drift_share > 0
+    off = dataclasses.replace(cfg, avoidance=dataclasses.replace(
+        cfg.avoidance, encounter=dataclasses.replace(cfg.avoidance.encounter,
+                                                     cross_drift_share=0.0)))
+    seeds = (90000, 90001)
+    assert [y for y, _ in _first_verdicts(scenario, cfg, seeds)] == [False, False]
+    without = _first_verdicts(scenario, off, seeds)
+    assert all(y and rate > off.avoidance.encounter.recede_mps for y, rate in without)
