@@ -235,6 +235,32 @@ def test_paper_like_layouts_move_obstacles_across_the_path_as_far_as_configured(
     assert (wide > 0.2).sum() >= 2  # uniform on [-0.3, 0.3]: a third of the draws
 
 
+def test_paper_weights_set_how_often_each_paper_scenario_is_drawn():
+    """``paper_weights``: the paper-like pool's layouts start from the weighted scenarios
+    only (one left out weighs 0), about in proportion; a pool without weights draws as it
+    did; an unknown scenario name or a bad weight is a config error naming it."""
+    from pydantic import ValidationError
+
+    from train.config import DistributionSpec
+    from train.distribution import LayoutPool
+
+    def bases(weights):
+        pool = LayoutPool({"easy": 1.0}, 200, seed=7, paper_fraction=0.5,
+                          paper_weights=weights)
+        return [s.name.split("~")[0] for s in pool.paper_pool]
+
+    drawn = bases({"table3": 3.0, "case2_static": 1.0})
+    assert set(drawn) == {"table3", "case2_static"}
+    assert 125 <= drawn.count("table3") <= 175  # binomial(200, 0.75): p < 1e-4 outside
+    unweighted = LayoutPool({"easy": 1.0}, 200, seed=7, paper_fraction=0.5)
+    assert bases(None) == [s.name.split("~")[0] for s in unweighted.paper_pool]
+    assert len(set(bases(None))) == 6
+    with pytest.raises(ValidationError, match="table4"):
+        DistributionSpec(paper_fraction=0.5, paper_weights={"table4": 1.0})
+    with pytest.raises(ValidationError, match="positive sum"):
+        DistributionSpec(paper_fraction=0.5, paper_weights={"table3": 0.0})
+
+
 def test_frame_stacked_agent_sees_what_vecframestack_gave_it_in_training(tmp_path):
     """The exported policy's own history must equal SB3's VecFrameStack over the same
     normalised observations, across an autoreset, or the agent acts on inputs it never saw."""

@@ -63,6 +63,24 @@ class DistributionSpec(_Model):
     # half of those variants in a random mean current of up to this speed (m/s; None: the
     # scenario's own current always)
     paper_current_mps: float | None = Field(None, gt=0.0, le=0.3)
+    # relative weights of the paper scenarios those variants start from (names of
+    # sur_gym.scenarios.SHIPPED_SCENARIOS; one left out weighs 0; None: all alike)
+    paper_weights: dict[str, float] | None = None
+
+    @field_validator("paper_weights")
+    @classmethod
+    def _known_paper_scenarios(cls, weights):
+        if weights is None:
+            return weights
+        from sur_gym.scenarios import SHIPPED_SCENARIOS
+
+        unknown = sorted(set(weights) - set(SHIPPED_SCENARIOS))
+        if unknown:
+            raise ValueError(f"unknown paper scenario(s) {unknown}; the paper scenarios "
+                             f"are {list(SHIPPED_SCENARIOS)}")
+        if any(w < 0 for w in weights.values()) or sum(weights.values()) <= 0:
+            raise ValueError(f"paper_weights must be >= 0 with a positive sum, got {weights}")
+        return weights
 
 
 class CurriculumStage(_Model):

@@ -95,8 +95,10 @@ def clear(scenario: Scenario) -> Scenario:
 
 
 def paper_like(rng: np.random.Generator, across_m: float | None = None,
-               current_mps: float | None = None) -> Scenario:
-    """A training layout like one of the paper's six scenarios (drawn uniformly): its
+               current_mps: float | None = None,
+               weights: dict[str, float] | None = None) -> Scenario:
+    """A training layout like one of the paper's six scenarios (drawn uniformly, or by
+    ``weights``: name -> relative weight, names left out weigh 0): its
     obstacles moved by :func:`sur_gym.scenarios.variants.perturbed` (up to 0.3 m along and
     ``across_m``, default 0.15 m, across the path) with a seed from
     :data:`PAPER_PERTURB_SEEDS`, and with probability 1/2 mirrored. Why: the procedural
@@ -106,7 +108,12 @@ def paper_like(rng: np.random.Generator, across_m: float | None = None,
     scenarios themselves and the held-out report's variants are never drawn. With
     ``current_mps``, half the layouts get a mean current drawn uniformly up to that
     speed, towards a uniform direction, instead of their own (:func:`with_current`)."""
-    base = load_scenario(SHIPPED_SCENARIOS[int(rng.integers(len(SHIPPED_SCENARIOS)))])
+    if weights is None:  # the draw of configurations without weights unchanged
+        index = int(rng.integers(len(SHIPPED_SCENARIOS)))
+    else:
+        w = np.array([float(weights.get(name, 0.0)) for name in SHIPPED_SCENARIOS])
+        index = int(rng.choice(len(SHIPPED_SCENARIOS), p=w / w.sum()))
+    base = load_scenario(SHIPPED_SCENARIOS[index])
     seed = int(rng.integers(*PAPER_PERTURB_SEEDS))
     spread = {} if across_m is None else {"across_m": across_m}
     layout = perturbed(base, seed, **spread) if base.obstacles else base
@@ -128,13 +135,15 @@ class LayoutPool(ScenarioSource):
     ``clear_fraction`` through :func:`clear`. With ``paper_fraction`` > 0 that share of the
     resets draws from a further pool of ``pool_size`` :func:`paper_like` layouts, their
     obstacles moved up to ``paper_across_m`` (default 0.15 m) across the path, half of them
-    in a current of up to ``paper_current_mps`` if given."""
+    in a current of up to ``paper_current_mps`` if given, their paper scenarios weighted by
+    ``paper_weights`` if given."""
 
     def __init__(self, levels: dict[str, float], pool_size: int, seed: int,
                  tight_fraction: float = 0.0, one_way_fraction: float = 0.0,
                  clear_fraction: float = 0.0, paper_fraction: float = 0.0,
                  paper_across_m: float | None = None,
-                 paper_current_mps: float | None = None):
+                 paper_current_mps: float | None = None,
+                 paper_weights: dict[str, float] | None = None):
         if not 0.0 <= paper_fraction < 1.0:
             raise ValueError(f"paper_fraction must be in [0, 1), got {paper_fraction}")
         names = sorted(levels)
@@ -161,7 +170,8 @@ class LayoutPool(ScenarioSource):
             self.pools.append(pool)
         self.paper_fraction = float(paper_fraction)
         paper_rng = np.random.default_rng([seed, 8726])  # the level pools stay as they were
-        self.paper_pool = [paper_like(paper_rng, paper_across_m, paper_current_mps)
+        self.paper_pool = [paper_like(paper_rng, paper_across_m, paper_current_mps,
+                                      paper_weights)
                            for _ in range(pool_size if paper_fraction else 0)]
 
     def sample(self, rng: np.random.Generator) -> Scenario:
