@@ -383,8 +383,9 @@ class Encounter:
         self.t_mode = np.zeros(n)
         self.t_yield = np.zeros(n)
         self.still_before = np.zeros(n, dtype=bool)
-        self.sums = np.zeros((n, 5))  # least-squares sums: n, t, t^2, y, t y
-        self.cross_sum = np.zeros(n)  # ground speed across the watched heading, summed (m/s)
+        # the look's sums over its samples: n, t, t^2, y, t y (the least-squares fit of the
+        # residual y) and the ground speed across the watched heading (m/s)
+        self.sums = np.zeros((n, 6))
         self.anchor = np.zeros((n, 3))
         self.r_last = np.full(n, np.inf)
         self.no_echo = np.zeros(n)
@@ -399,8 +400,7 @@ class Encounter:
         self.mode[mask] = CRUISE
         self.still_before[mask] = False
         self.hurry[mask] = False
-        for arr in (self.t_mode, self.t_yield, self.sums, self.cross_sum, self.no_echo,
-                    self.since, self.rate):
+        for arr in (self.t_mode, self.t_yield, self.sums, self.no_echo, self.since, self.rate):
             arr[mask] = 0.0
         self.r_last[mask] = np.inf
 
@@ -414,7 +414,7 @@ class Encounter:
 
     def residual_rate(self) -> np.ndarray:
         """Least-squares slope (m/s) of the residual over the look window."""
-        s0, st, stt, sy, sty = self.sums.T
+        s0, st, stt, sy, sty = self.sums[:, :5].T
         denom = s0 * stt - st * st
         return np.where(denom > 1e-9, (s0 * sty - st * sy) / np.maximum(denom, 1e-9), 0.0)
 
@@ -447,7 +447,6 @@ class Encounter:
         self.anchor = np.where(look[:, None], memory.level_echo_point, self.anchor)
         self.r_last = np.where(look, reading, self.r_last)
         self.sums[look] = 0.0
-        self.cross_sum[look] = 0.0
         self.since = np.where(look, memory.clock - memory.dt, self.since)
         # the watched echo: near the last reading of it
         watched = echo & (np.abs(reading - self.r_last) < cfg.jump_m)
@@ -460,12 +459,11 @@ class Encounter:
         sample = (((m == LOOK) | (m == YIELD)) & watched & steady).astype(float)
         y = reading - pred
         t = self.t_mode
-        self.sums += sample[:, None] * np.stack([np.ones_like(y), t, t * t, y, t * y], axis=1)
-        if cfg.cross_drift_share > 0:
-            v_h = dec.vel_w * np.array([1.0, 1.0, 0.0])
-            v_along = np.einsum("ni,ni->n", v_h, self.watch_dir)
-            across = np.linalg.norm(v_h - v_along[:, None] * self.watch_dir, axis=1)
-            self.cross_sum += sample * across
+        v_h = dec.vel_w * np.array([1.0, 1.0, 0.0])
+        v_along = np.einsum("ni,ni->n", v_h, self.watch_dir)
+        across = np.linalg.norm(v_h - v_along[:, None] * self.watch_dir, axis=1)
+        self.sums += sample[:, None] * np.stack([np.ones_like(y), t, t * t, y, t * y, across],
+                                                axis=1)
         # look -> yield / cruise
         enough = self.sums[:, 0] >= cfg.min_samples
         # a look without enough steady readings is extended once
@@ -473,7 +471,7 @@ class Encounter:
                                & (enough | (self.t_mode >= 2 * cfg.look_s)))
                               | (echo & (reading < cfg.near_m)))
         res = self.residual_rate()
-        bias = cfg.cross_drift_share * self.cross_sum / np.maximum(self.sums[:, 0], 1.0)
+        bias = cfg.cross_drift_share * self.sums[:, 5] / np.maximum(self.sums[:, 0], 1.0)
         moving = done & enough & ((res < -cfg.approach_mps) | (res > cfg.recede_mps + bias))
         # the obstacle's own speed along the line of sight (+ receding): eq. (34)'s
         # u_MO cos(beta - theta_OB), refreshed by every window while it is let pass
@@ -481,7 +479,6 @@ class Encounter:
         self.mode = np.where(moving, YIELD, np.where(done, CRUISE, self.mode))
         self.t_mode = np.where(done, 0.0, self.t_mode)
         self.sums[done] = 0.0
-        self.cross_sum[done] = 0.0
         self.t_yield = np.where(moving, 0.0, self.t_yield + dt)
         self.still_before = np.where(moving, False, self.still_before)
         # yield -> cruise when a window shows the mover stopped (a linear mover parks at
@@ -495,7 +492,6 @@ class Encounter:
         self.mode = np.where(stopped, CRUISE, self.mode)
         restart = window & ~stopped
         self.sums[restart] = 0.0
-        self.cross_sum[restart] = 0.0
         # yield -> clear (it has left the beam) or cruise (timeout)
         y_mode = self.mode == YIELD
         self.no_echo = np.where(y_mode & ~watched, self.no_echo + dt, 0.0)
