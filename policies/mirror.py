@@ -67,19 +67,18 @@ def input_layout(obs_dim: int, tie_break: bool = False, memory_points: int = 0
             "memory": slice(size + coins, size + coins + memory)}
 
 
-def _beams(obs_dim: int, tie_break: bool, memory_points: int = 0) -> int:
-    """Beams of the observation in a mirror network's input (:func:`input_layout`)."""
-    return int(input_layout(obs_dim, tie_break, memory_points)["n_beams"])
-
-
 def input_reflection_signs(obs_dim: int, tie_break: bool = False,
                            memory_points: int = 0) -> np.ndarray:
-    """[obs_dim] +-1: the reflection of the network's input, the observation's
-    (:func:`sur_gym.symmetry.observation_reflection_signs`), then the coin's (-1), then
-    each memory point's (:data:`policies.memory.POINT_REFLECTION_SIGNS`: y negated)."""
-    n_beams = _beams(obs_dim, tie_break, memory_points)
-    return np.concatenate([observation_reflection_signs(n_beams), -np.ones(int(tie_break)),
-                           np.tile(POINT_REFLECTION_SIGNS, int(memory_points))])
+    """[obs_dim] +-1: the reflection of the network's input, part by part of
+    :func:`input_layout`: the observation's
+    (:func:`sur_gym.symmetry.observation_reflection_signs`), the coin's (-1) and each
+    memory point's (:data:`policies.memory.POINT_REFLECTION_SIGNS`: y negated)."""
+    layout = input_layout(obs_dim, tie_break, memory_points)
+    signs = np.ones(obs_dim)
+    signs[layout["observation"]] = observation_reflection_signs(layout["n_beams"])
+    signs[layout["coin"]] = -1.0
+    signs[layout["memory"]] = np.tile(POINT_REFLECTION_SIGNS, int(memory_points))
+    return signs
 
 
 def reflection_masks(obs_dim: int, tie_break: bool = False, memory_points: int = 0
@@ -87,7 +86,7 @@ def reflection_masks(obs_dim: int, tie_break: bool = False, memory_points: int =
     """(keep, reflect): multipliers of an input of size ``obs_dim`` for the direct and
     the reflected pass (the heading entries 0 in both)."""
     keep = np.ones(obs_dim)
-    keep[heading_entries(_beams(obs_dim, tie_break, memory_points))] = 0.0
+    keep[heading_entries(input_layout(obs_dim, tie_break, memory_points)["n_beams"])] = 0.0
     return keep, input_reflection_signs(obs_dim, tie_break, memory_points) * keep
 
 
