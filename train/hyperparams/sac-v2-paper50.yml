@@ -2,7 +2,7 @@
 # its first stage shortened to SAC's step counts). Why these settings: on one CPU core
 # SB3's gradient step bounds SAC (about 190 per second for [128, 128] and minibatch 128,
 # docs/training.md, Throughput), so an update-to-data ratio of 1 makes 190 env steps/s;
-# a ratio of 0.25 (64 robots step, then 16 gradient steps) makes about four times that.
+# a ratio of 0.25 (64 robots step, then 16 gradient steps) made 650-700 (minibatch 256).
 # A control period of 0.3 s (action_repeat 3): one 0.1 s command barely changes the
 # hull's motion, and SAC's critic was flat in surge (docs/training.md, Pipeline).
 # `sur-train --algo sac --hyperparams train/hyperparams/sac-v2-paper50.yml`
