@@ -183,7 +183,8 @@ class GuidedController(Policy):
             self.reset(arr)  # first call without reset, or a new batch size
         dec = decode(self, arr, self.geometry["max_range"])
         if self.vertical is not None:  # echoes that may come from below are not stored
-            self.memory.suppress_from_m = self.vertical.below_range(dec, self.memory.mount_w)
+            self.memory.suppress_from_m = self.vertical.below_range(
+                dec, self.memory.mount_w, self.memory.prev_range[:, 0])
         self.memory.update(dec)
         return self.remember_surge(self._act(dec))
 

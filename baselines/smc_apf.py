@@ -178,7 +178,9 @@ class SMCAPFPolicy(GuidedController):
                              axis=1)
         block["climb_speed"] = np.ones(dec.n)
         if self.vertical is not None:  # over a low obstacle: climb to its clearance height
-            direction, block["climb_speed"] = self.vertical.climb(unit(direction), dec)
+            # the disturbance estimate of the last step, along the course
+            push = np.einsum("ni,ni->n", self.a_dist[:, :2], unit(direction[:, :2]))
+            direction, block["climb_speed"] = self.vertical.climb(unit(direction), dec, push)
         direction = surface_guard(direction, dec.depth, self.avoidance.min_depth_m,
                                   cfg.surface_climb_gain)
         return unit(direction), los, block, ahead

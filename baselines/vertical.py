@@ -78,6 +78,17 @@ class VerticalConfig:
     climb_gain: float = 2.0  # 1/m: climb share of the speed per m below the target height
     max_climb: float = 0.45  # largest climb share of the desired direction
     slow_band_m: float = 0.25  # horizontal speed falls while this far below the target
+    # ... but not while a current pushes the robot along its course at least this hard
+    # (the controller's estimated disturbance acceleration, m/s^2; None: always slow): the
+    # hull climbs only by thrusting along its pitched nose, and slowing down in a
+    # following current leaves it no thrust to climb with (it drifts into the edge while
+    # barely rising). 0.01 is the drag of a current of about 0.045 m/s on the still hull
+    follow_push_mps2: float | None = 0.01
+    # an echo lost over the obstacle is stored at the cone's trailing edge from the last
+    # reading; True: that reading, not the current one (which has no echo), decides
+    # whether it may have come from below (False: the echo of the top edge was stored as
+    # a post at beam height, which the robot then swerved round, or circled, over the top)
+    edge_from_last: bool = True
     # leave after passing the last echo point from below by this much: the beam cannot see
     # how far a flat top extends under the robot, so this covers obstacles up to about
     # 1.3 m across plus the hull radius
@@ -130,18 +141,26 @@ class VerticalAvoidance:
             arr[mask] = np.nan
         self.r_watch[mask] = np.inf
 
-    def below_range(self, dec, mount_w: np.ndarray) -> np.ndarray:
+    def below_range(self, dec, mount_w: np.ndarray,
+                    last_m: np.ndarray | None = None) -> np.ndarray:
         """[n] readings at least this long may come from the obstacle below a robot that
         is over one (inf otherwise): the cone's lower edge reaches the top height there,
         and the echo lies horizontally within ``pass_margin_m`` of the probed edge (echoes
-        from elsewhere are other obstacles)."""
+        from elsewhere are other obstacles). ``last_m`` [n]: the previous step's readings,
+        for the echo the map stores at the cone's trailing edge when it is lost this step:
+        with ``edge_from_last`` that reading lying near the edge counts too."""
         pitch_down = dec.theta  # positive nose down lowers the cone's lower edge
         drop = np.sin(np.clip(self.half + pitch_down, 0.05, np.pi / 2))
         height = dec.pos[:, 2] - self.z_top
         out = np.maximum(height, 0.0) / drop
         nose = _level_nose(dec)
-        point = mount_w[:, :2] + (dec.ranges_m[:, 0] * np.cos(self.half))[:, None] * nose
-        near = np.linalg.norm(point - self.edge, axis=1) < self.cfg.pass_margin_m
+        readings = [dec.ranges_m[:, 0]]
+        if self.cfg.edge_from_last and last_m is not None:
+            readings.append(last_m)
+        near = np.zeros(len(out), dtype=bool)
+        for reading in readings:
+            point = mount_w[:, :2] + (reading * np.cos(self.half))[:, None] * nose
+            near |= np.linalg.norm(point - self.edge, axis=1) < self.cfg.pass_margin_m
         return np.where((self.mode == OVER) & near, out, np.inf)
 
     def update(self, dec, memory, direction: np.ndarray, cruising: np.ndarray,
@@ -242,9 +261,12 @@ class VerticalAvoidance:
         up = np.where(self.mode == PROBE, np.tan(self.cfg.probe_pitch_rad), 0.0)
         return np.concatenate([self.heading, up[:, None]], axis=1)
 
-    def climb(self, direction: np.ndarray, dec) -> tuple[np.ndarray, np.ndarray]:
+    def climb(self, direction: np.ndarray, dec, push_mps2: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
         """The desired direction with the climb to the target height of robots that are
-        over an obstacle, and a horizontal speed factor [n] (slow while still low)."""
+        over an obstacle, and a horizontal speed factor [n] (slow while still low, unless
+        ``push_mps2`` [n], the disturbance acceleration along the course, reaches
+        ``follow_push_mps2``)."""
         cfg = self.cfg
         above = self.mode == OVER
         gap = np.where(above, self.z_target - dec.pos[:, 2], 0.0)
@@ -256,4 +278,6 @@ class VerticalAvoidance:
         out[:, 2] = np.where(above & (gap > 0), want,
                              np.where(above, np.maximum(want, out[:, 2]), out[:, 2]))
         slow = np.where(above, np.clip(1.0 - gap / cfg.slow_band_m, 0.6, 1.0), 1.0)
+        if cfg.follow_push_mps2 is not None and push_mps2 is not None:
+            slow = np.where(push_mps2 >= cfg.follow_push_mps2, 1.0, slow)
         return out, slow

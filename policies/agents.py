@@ -73,8 +73,9 @@ class ResidualCard(BaseModel):
     model_config = ConfigDict(extra="forbid")
     base: str
     scale: Annotated[float, Strict(), Field(gt=0, le=2)]
-    # the base controller's config as trained: dotted paths -> values (policies.residual)
-    config: dict[str, bool | int | float | str] | None = None
+    # the base controller's config as trained: dotted paths -> values (policies.residual;
+    # null: a field switched off by None)
+    config: dict[str, bool | int | float | str | None] | None = None
 
 
 class AgentCard(BaseModel):

@@ -297,6 +297,31 @@ def test_past_lane_marks_points_beyond_a_passed_movers_lane_only_while_crossing_
     assert not off.past_lane(points, direction).any()
 
 
+def _vertical_variant(**fields) -> SMCAPFConfig:
+    """SMC-APF's default config with fields of its vertical avoidance changed."""
+    cfg = SMCAPFConfig()
+    return dataclasses.replace(cfg, avoidance=dataclasses.replace(
+        cfg.avoidance, vertical=dataclasses.replace(cfg.avoidance.vertical, **fields)))
+
+
+def _outcomes(scenario, configs, seeds, env_id: str = "SUR-Obstacles-v2"
+              ) -> list[tuple[bool, bool]]:
+    """(reached, collision) of one SMC-APF episode per config and seed."""
+    out = []
+    for config in configs:
+        policy = SMCAPFPolicy(config)
+        env = gym.make(env_id, scenario=scenario)
+        for seed in seeds:
+            obs, _ = env.reset(seed=seed)
+            policy.reset(obs[None])
+            while True:
+                obs, _, terminated, truncated, info = env.step(policy.act(obs[None])[0])
+                if terminated or truncated:
+                    out.append((info["reached"], info["collision"]))
+                    break
+    return out
+
+
 def test_smc_apf_crosses_a_shuttles_lane_without_lingering_beside_the_next_post():
     """A dev layout (pool_obstacles perturbed with seed 500017, not a leaderboard or test
     layout): the first post stands 0.9 m past the shuttle's lane. Having let the shuttle
@@ -310,17 +335,7 @@ def test_smc_apf_crosses_a_shuttles_lane_without_lingering_beside_the_next_post(
     off = dataclasses.replace(cfg, avoidance=dataclasses.replace(
         cfg.avoidance, encounter=dataclasses.replace(cfg.avoidance.encounter,
                                                      lane_depth_m=0.0)))
-    outcomes = []
-    for config in (cfg, off):
-        policy = SMCAPFPolicy(config)
-        env = gym.make("SUR-Obstacles-v1", scenario=scenario)
-        obs, _ = env.reset(seed=90000)
-        policy.reset(obs[None])
-        while True:
-            obs, _, terminated, truncated, info = env.step(policy.act(obs[None])[0])
-            if terminated or truncated:
-                outcomes.append((info["reached"], info["collision"]))
-                break
+    outcomes = _outcomes(scenario, (cfg, off), [90000], env_id="SUR-Obstacles-v1")
     assert outcomes == [(True, False), (False, True)]
 
 
@@ -348,6 +363,58 @@ def test_smc_apf_waiting_for_a_mover_in_a_cross_current_keeps_off_the_pool_wall(
                                      info["time_s"] < 11.0))
                     break
     assert outcomes == [(True, True, False, False)] * 2 + [(False, False, True, True)] * 2
+
+
+def test_below_range_judges_an_echo_lost_over_a_block_by_its_last_reading():
+    """Over a low block the map must not store echoes that may come from its top. An echo
+    lost this step is stored at the cone's trailing edge from the *last* reading, so that
+    reading decides: 1.0 m ahead, 0.15 m above the top, with a level nose (cone half-angle
+    22.5 deg), the lower edge reaches the top from 0.15 / sin(22.5 deg) = 0.39 m on, so the
+    threshold is 0.39 m. Judged by the current reading (no echo: the point 4.5 m out, far
+    from the probed edge) there was none (inf), and the top edge became a post."""
+    from types import SimpleNamespace
+
+    from baselines.vertical import OVER, VerticalAvoidance, VerticalConfig
+
+    for edge_from_last, expect in ((True, 0.15 / np.sin(np.radians(22.5))), (False, np.inf)):
+        vertical = VerticalAvoidance({"half_angle": np.radians(22.5), "max_range": 4.5},
+                                     VerticalConfig(edge_from_last=edge_from_last), 0.3)
+        vertical.resize(1)
+        vertical.mode[:] = OVER
+        vertical.z_top[:] = -1.1
+        vertical.edge[:] = [1.0, 0.0]
+        dec = SimpleNamespace(theta=np.zeros(1), pos=np.array([[0.0, 0.0, -0.95]]),
+                              ranges_m=np.array([[4.5]]), rot=np.eye(3)[None])
+        mount = np.array([[0.0, 0.0, -0.95]])
+        got = vertical.below_range(dec, mount, last_m=np.array([1.0]))
+        np.testing.assert_allclose(got, [expect])
+
+
+def test_smc_apf_over_a_block_does_not_swerve_round_its_top_edge():
+    """A dev episode (case2_static's mirror image, seed 91320; no leaderboard or test
+    layout): the robot flies over S1, the low block under the path, and turns while an
+    echo of its top edge is lost. With ``edge_from_last`` that echo is known to come from
+    below and it reaches the target; without it the edge is stored as a post at beam
+    height, the robot swerves round it over the top, circles and hits the block."""
+    from sur_gym.scenarios.variants import mirrored
+
+    scenario = mirrored(load_scenario("case2_static"))
+    configs = (SMCAPFConfig(), _vertical_variant(edge_from_last=False))
+    assert _outcomes(scenario, configs, [91320]) == [(True, False), (False, True)]
+
+
+def test_smc_apf_climbs_over_a_block_at_speed_in_a_following_current():
+    """A dev condition (case2_static's mirror image in a 0.08 m/s current along its first
+    leg; no leaderboard or test layout): slowing down while still below the climb height
+    leaves the hull, which climbs only by thrusting along its pitched nose, no thrust to
+    climb with, and the current carries it into S1's edge within 16 s. Without the slowing
+    in a following current (``follow_push_mps2``) it clears S1 in both episodes."""
+    from sur_gym.scenarios.variants import mirrored, with_current
+
+    scenario = with_current(mirrored(load_scenario("case2_static")), 0.08, 45.0)
+    configs = (SMCAPFConfig(), _vertical_variant(follow_push_mps2=None))
+    outcomes = _outcomes(scenario, configs, [90001, 90002])
+    assert outcomes == [(True, False)] * 2 + [(False, True)] * 2
 
 
 def _first_verdicts(scenario, config: SMCAPFConfig, seeds) -> list[tuple[bool, float]]:

@@ -1,8 +1,10 @@
 """SUR-Obstacles-v1: a reward that ranks outcomes (success > time-out > collision).
 
 The ranking is shown on behaviours, as a user would try them: SMC-APF with N(0, 0.6)
-action noise (about PPO's initial exploration) that still reaches the target, holding
-still (a time-out), and ramming the nearest obstacle at full surge (a collision), in every
+action noise (about PPO's initial exploration) that still reaches the target, the
+privileged oracle (a success wherever the layout allows one, so that the test does not
+hang on a noisy run's luck), holding still (a time-out), and ramming the nearest
+obstacle at full surge (a collision), in every
 paper scenario and in procedural layouts. The bound it rests on is checked too: with the
 default weights no time-out can return more than any success, and no collision more than
 any time-out (docs/environment.md, Rewards).
@@ -21,7 +23,7 @@ from sur_gym.scenarios import load_scenario
 
 PAPER = ("table3", "case1_tracking", "case2_static", "case3_moving", "pool_tracking",
          "pool_obstacles")
-# dev-range layouts (never a leaderboard suite's) that SMC-APF can solve
+# dev-range layouts (never a leaderboard suite's) that the oracle solves
 PROCEDURAL = ("procedural-easy@500000", "procedural-medium@500000", "procedural-medium@500008")
 ENV_ID = "SUR-Obstacles-v1"
 
@@ -44,10 +46,12 @@ def episode(scenario, act, seed: int = 0, reset_policy=None):
     return total, outcome
 
 
-def smc_apf(sigma: float = 0.0, surge_scale: float = 1.0, seed: int = 0):
-    """(reset, act) of SMC-APF with N(0, sigma) action noise and its surge command scaled
-    by ``surge_scale`` (a dawdling controller that runs out of time)."""
-    policy = load_policy("smc-apf")
+def smc_apf(sigma: float = 0.0, surge_scale: float = 1.0, seed: int = 0,
+            name: str = "smc-apf"):
+    """(reset, act) of SMC-APF (or the controller ``name``) with N(0, sigma) action noise
+    and its surge command scaled by ``surge_scale`` (a dawdling controller that runs out
+    of time)."""
+    policy = load_policy(name)
     rng = np.random.default_rng(seed)
 
     def reset(obs, info, scene):
@@ -80,11 +84,13 @@ def pirouette(obs, info):
 def outcomes(scenario) -> dict[str, list[float]]:
     """Returns by outcome of: SMC-APF with N(0, 0.6) action noise (about PPO's first
     exploration; a few noise seeds), SMC-APF alone and dawdling at 1/4 down to 1/50 of its
-    surge,
-    holding still, circling and ramming."""
+    surge, the oracle, holding still, circling and ramming."""
     out: dict[str, list[float]] = {"success": [], "timeout": [], "collision": []}
     runs = [(smc_apf(sigma=0.6, seed=k), k) for k in range(4)]
     runs += [(smc_apf(surge_scale=f), 0) for f in (1.0, 0.25, 0.1, 0.05, 0.02)]
+    # a success wherever the layout allows one, whatever SMC-APF's noisy runs draw: the
+    # privileged oracle, which knows every obstacle
+    runs += [(smc_apf(name="oracle"), 0)]
     for (reset, act), seed in runs:
         ret, outcome = episode(scenario, act, seed=seed, reset_policy=reset)
         out[outcome].append(ret)
