@@ -12,6 +12,7 @@ and :func:`apf_repulsion` is the paper's repulsive field, eq. (37).
 from __future__ import annotations
 
 import dataclasses
+from typing import Literal
 
 import numba
 import numpy as np
@@ -168,10 +169,23 @@ class SideConfig:
     # incidence (22.5 deg cone), so seeing a wall beside the path needs about 70 deg
     scan_rad: float = 1.4
     scan_tolerance_rad: float = 0.15  # a sweep ends this near its heading ...
+    # which way the look round turns first: "port" (always, the order until the eighteenth
+    # session: a side preference, since success then depends on the mirror image); "away":
+    # away from the blocking point (rule 5's side, a coin on an exact tie); "drift": to the
+    # side the estimated disturbance pushes the robot towards, if it pushes across the
+    # heading by ``drift_side_mps2`` or more (the side it will drift into while it looks),
+    # else "away"
+    scan_first: Literal["port", "away", "drift"] = "port"
+    drift_side_mps2: float = 0.005  # about the drag of a 0.03 m/s current on the hull
     scan_sweep_s: float = 4.0  # ... or after this long
 
+    def __post_init__(self):
+        if self.scan_first not in ("port", "away", "drift"):
+            raise ValueError(f"scan_first must be 'port', 'away' or 'drift', got "
+                             f"{self.scan_first!r}")
 
-SCAN_NONE, SCAN_PORT, SCAN_STARBOARD = 0, 1, 2
+
+SCAN_NONE, SCAN_FIRST, SCAN_SECOND = 0, 1, 2  # the sweeps of a look round
 
 
 class SideChooser:
@@ -185,9 +199,9 @@ class SideChooser:
        taken while the other is open, and a side where the sweep saw room (an echo at
        ``open_echo_m`` or farther) is preferred to one where it saw nothing;
     2. *look around*: if the map does not decide and the robot may scan (it is not looking
-       at a new echo), it holds its position and yaws ``scan_rad`` to port and then to
-       starboard, so that the beam maps what lies beside it, then applies rule 1 with the
-       smaller tie ``scanned_tie_rad``; once per encounter;
+       at a new echo), it holds its position and yaws ``scan_rad`` to one side and then to
+       the other (which first: ``scan_first``), so that the beam maps what lies beside it,
+       then applies rule 1 with the smaller tie ``scanned_tie_rad``; once per encounter;
     3. *target side*: the side of the obstacle point on which the target lies, if it lies
        ``target_side_rad`` or more off the point's bearing, else the side on which the
        path ahead (the observation's lookahead point) passes (``path_side_rad``);
@@ -213,6 +227,7 @@ class SideChooser:
         self.scan_psi0 = np.zeros(n)
         self.scanned = np.zeros(n, dtype=bool)
         self.room = np.zeros((n, 2), dtype=bool)  # the scan saw room to port, starboard
+        self.scan_first = np.ones(n)  # +1: the first sweep turns to port, -1: starboard
 
     def reset(self, mask: np.ndarray) -> None:
         self.side[mask] = 0.0
@@ -228,12 +243,18 @@ class SideChooser:
     def scan_heading(self) -> np.ndarray:
         """Heading (rad) each scanning robot turns to."""
         a = self.cfg.scan_rad
-        return wrap(self.scan_psi0 + np.where(self.scan_phase == SCAN_PORT, a, -a))
+        return wrap(self.scan_psi0 + self._sweep_sign() * a)
+
+    def _sweep_sign(self) -> np.ndarray:
+        """+1 while the sweep turns to port, -1 to starboard (0: not scanning)."""
+        return np.where(self.scan_phase == SCAN_FIRST, self.scan_first,
+                        np.where(self.scan_phase == SCAN_SECOND, -self.scan_first, 0.0))
 
     def choose(self, d_left: np.ndarray, d_right: np.ndarray, closed: np.ndarray,
                path_side: np.ndarray, away_side: np.ndarray, psi: np.ndarray,
                may_scan: np.ndarray, wait: np.ndarray, far_echo: np.ndarray,
-               view: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+               view: tuple[np.ndarray, np.ndarray] | None = None,
+               drift_side: np.ndarray | None = None) -> np.ndarray:
         """Side [n] in {-1, 0, +1} (+1 port): 0 = nothing blocks, no encounter is latched,
         or the robot is still looking round. ``closed`` [n, 2]: port, starboard closed
         (:func:`closed_sides`); ``path_side`` [n] in {-1, 0, +1}: rule 3's side (0: the
@@ -242,21 +263,24 @@ class SideChooser:
         heading anyway (looking at a new echo) and choose later; the others choose now;
         ``far_echo``: the reading is an echo at ``open_echo_m`` or farther (room);
         ``view``: the turns to port and starboard a fresh choice compares
-        (``whole_echo``: :func:`echo_turns`; default ``d_left``, ``d_right``)."""
+        (``whole_echo``: :func:`echo_turns`; default ``d_left``, ``d_right``);
+        ``drift_side`` [n] in {-1, 0, +1}: the side the disturbance pushes the robot to
+        (``scan_first`` "drift"; None: none known)."""
         cfg = self.cfg
         blocking = (d_left > 0) | (d_right > 0)
-        # a sweep ends at its heading or on time; the scan ends after the starboard sweep
+        # a sweep ends at its heading or on time; the scan ends after the second sweep
         self.scan_t += self.dt
         scanning = self.scanning
         # room: the sweep saw a far echo once the beam had turned well to its side
         turned = wrap(psi - self.scan_psi0) / (0.6 * cfg.scan_rad if cfg.scan_rad else 1.0)
-        for k, (phase, sign) in enumerate(((SCAN_PORT, 1.0), (SCAN_STARBOARD, -1.0))):
-            self.room[:, k] |= (self.scan_phase == phase) & (sign * turned > 1.0) & far_echo
+        sweep = self._sweep_sign()
+        for k, sign in enumerate((1.0, -1.0)):
+            self.room[:, k] |= (sweep == sign) & (sign * turned > 1.0) & far_echo
         reached = np.abs(wrap(psi - self.scan_heading())) < cfg.scan_tolerance_rad
         swept = scanning & (reached | (self.scan_t >= cfg.scan_sweep_s))
         self.scan_phase = np.where(swept, self.scan_phase + 1, self.scan_phase)
         self.scan_t = np.where(swept, 0.0, self.scan_t)
-        done = swept & (self.scan_phase > SCAN_STARBOARD)
+        done = swept & (self.scan_phase > SCAN_SECOND)
         self.scan_phase = np.where(done | (scanning & ~blocking), SCAN_NONE, self.scan_phase)
         self.scanned |= done
         # > 0: port is cheaper; after a scan (which carves one echo's arc of possible
@@ -273,7 +297,14 @@ class SideChooser:
         clear = np.abs(diff) > tie
         scan = undecided & ~clear & ~self.scanned & (cfg.scan_rad > 0) & (may_scan | wait)
         start = scan & may_scan
-        self.scan_phase = np.where(start, SCAN_PORT, self.scan_phase)
+        self.scan_phase = np.where(start, SCAN_FIRST, self.scan_phase)
+        if cfg.scan_first == "port":
+            first = np.ones_like(away_side)
+        elif cfg.scan_first == "drift" and drift_side is not None:
+            first = np.where(drift_side != 0, drift_side, away_side)
+        else:
+            first = away_side
+        self.scan_first = np.where(start, first, self.scan_first)
         self.scan_t = np.where(start, 0.0, self.scan_t)
         self.scan_psi0 = np.where(start, psi, self.scan_psi0)
         self.room[start] = False

@@ -343,7 +343,7 @@ class GuidedController(Policy):
                                  (mode == LOOK) | (mode == YIELD),
                                  (dec.ranges_m[:, 0] >= sc.open_echo_m)
                                  & (dec.ranges_m[:, 0] < self.geometry["max_range"] - 1e-3),
-                                 view)
+                                 view, self._drift_side(dec))
         scanning = self.sides.scanning
         holding = (mode == YIELD) | (mode == LOOK) | scanning
         scan_psi = self.sides.scan_heading()
@@ -367,6 +367,14 @@ class GuidedController(Policy):
                 "nearest_rel": nearest_rel, "creep": creep,
                 "creep_speed": np.where(scanning, 0.0, self.creep_speed(dec, mode)),
                 "watch_dir": np.where(creep[:, None], watch_dir, direction)}
+
+    def _drift_side(self, dec: Decoded) -> np.ndarray:
+        """[n] +1 / -1: the estimated disturbance (the last step's ``a_dist``; zero for a
+        controller that does not estimate it) pushes the robot to port / starboard of its
+        heading by at least the side rules' ``drift_side_mps2``; 0: less."""
+        lateral = -np.sin(dec.psi) * self.a_dist[:, 0] + np.cos(dec.psi) * self.a_dist[:, 1]
+        thr = self.sides.cfg.drift_side_mps2
+        return np.where(np.abs(lateral) >= thr, np.sign(lateral), 0.0)
 
     def _path_side(self, near_rel: np.ndarray, dec: Decoded) -> np.ndarray:
         """Side rule 3 (+1 port, -1 starboard, 0 none): the side of the blocking point on

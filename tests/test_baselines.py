@@ -275,6 +275,37 @@ def test_smc_apf_probes_a_low_block_seen_first_from_near_after_its_look():
     assert OVER not in _straight_run(block, never)["modes"]
 
 
+def test_the_look_round_turns_first_to_the_drift_side_else_away_from_the_point():
+    """Four robots with a tie between the sides start a look round. Port first always
+    ("port", the old order) is a side preference: a mirror image scans the other side
+    first. With "drift" the first sweep turns to the side the disturbance pushes the
+    robot to, else away from the blocking point (rule 5's side), so that the mirror
+    image of every input (both sides negated) gets the mirror image of the scan."""
+    from baselines.avoidance import SideChooser, SideConfig
+
+    drift = np.array([1.0, -1.0, 0.0, 0.0])
+    away = np.array([-1.0, 1.0, 1.0, -1.0])
+
+    def first_sweep(order: str, drift_side, away_side) -> np.ndarray:
+        sides = SideChooser(SideConfig(scan_first=order))
+        sides.resize(4)
+        tie = np.full(4, 0.5)
+        chosen = sides.choose(tie, tie, np.zeros((4, 2), dtype=bool), np.zeros(4),
+                              away_side, np.zeros(4), np.ones(4, dtype=bool),
+                              np.zeros(4, dtype=bool), np.zeros(4, dtype=bool),
+                              drift_side=drift_side)
+        assert (chosen == 0).all() and sides.scanning.all()  # looking round, no side yet
+        return sides.scan_heading()
+
+    scan = SideConfig().scan_rad
+    np.testing.assert_allclose(first_sweep("port", drift, away), [scan] * 4)
+    np.testing.assert_allclose(first_sweep("drift", drift, away), [scan, -scan, scan, -scan])
+    np.testing.assert_allclose(first_sweep("drift", -drift, -away), [-scan, scan, -scan, scan])
+    np.testing.assert_allclose(first_sweep("away", drift, away), [-scan, scan, scan, -scan])
+    with pytest.raises(ValueError, match="scan_first"):
+        SideConfig(scan_first="starboard")
+
+
 def test_past_lane_marks_points_beyond_a_passed_movers_lane_only_while_crossing_it():
     """Encounter.past_lane: True only for robots in a hurry (crossing the lane of a mover
     just let pass) whose point lies lane_depth_m or more past the place the mover was
