@@ -34,6 +34,8 @@ episode time. Run::
     python -m eval.tune_baselines tune --policy smc-apf --budget 40 --out tuning.json
     python -m eval.tune_baselines dev --policy smc-apf      # the dev scores of a config
     python -m eval.tune_baselines test --policy smc-apf     # the held-out report
+    python -m eval.tune_baselines mirror --policy smc-apf --perturbations 10 --episodes 60
+        # dev layouts against their mirror images: does success depend on the side?
 
 ``docs/baselines.md`` records how it was run and what it chose; the chosen values are
 the defaults of the config dataclasses (frozen: they are not tuned again on the test).
@@ -197,6 +199,43 @@ def test_episodes(episodes: int = 10) -> list[tuple[Any, int, str]]:
     return out
 
 
+#: episode seeds of the mirror-gap measurement (dev seeds, after the dev set's own)
+MIRROR_EPISODE_SEED = DEV_EPISODE_SEED + 2000
+MIRROR_SCENARIOS = ("table3", "case2_static", "case3_moving", "pool_obstacles")
+
+
+def mirror_episodes(perturbations: int = 10, episodes: int = 60
+                    ) -> list[tuple[Any, int, str]]:
+    """Dev layouts and their mirror images, for :func:`mirror_gaps`: the first
+    ``perturbations`` dev perturbations of each paper scenario with obstacles
+    (:data:`MIRROR_SCENARIOS`), each as it is (group ``<name>@<seed>:plain``) and mirrored
+    (``...:mirror``), ``episodes`` episode seeds from :data:`MIRROR_EPISODE_SEED` each."""
+    out = []
+    for name in MIRROR_SCENARIOS:
+        base = load_scenario(name)
+        for seed in DEV_LAYOUT_SEEDS[:perturbations]:
+            layout = perturbed(base, seed)
+            for tag, scenario in (("plain", layout), ("mirror", mirrored(layout))):
+                out += [(scenario, MIRROR_EPISODE_SEED + k, f"{name}@{seed}:{tag}")
+                        for k in range(episodes)]
+    for scenario, seed, _ in out:
+        check_dev_episode(scenario, seed)
+    return out
+
+
+def mirror_gaps(groups: dict[str, dict]) -> dict[str, Any]:
+    """From :func:`evaluate`'s groups of :func:`mirror_episodes`: the mean success, and per
+    layout the gap between its success and its mirror image's (a policy without a side
+    preference has gaps of sampling noise only), their mean and the largest."""
+    gaps = {g[:-len(":plain")]: groups[g]["success_rate"]
+            - groups[g[:-len(":plain")] + ":mirror"]["success_rate"]
+            for g in groups if g.endswith(":plain")}
+    worst = max(gaps, key=lambda k: abs(gaps[k]))
+    return {"success_rate": float(np.mean([r["success_rate"] for r in groups.values()])),
+            "gaps": gaps, "mean_abs_gap": float(np.mean(np.abs(list(gaps.values())))),
+            "largest_gap": {"layout": worst, "gap": gaps[worst]}}
+
+
 # ----- evaluating a policy -------------------------------------------------------------------
 def evaluate(make_policy: Callable[[], Any], episodes: Sequence[tuple[Any, int, str]],
              max_batch: int = 256, env_id: str = ENV_ID) -> dict[str, Any]:
@@ -335,12 +374,13 @@ def _print_groups(res: dict[str, Any]) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m eval.tune_baselines", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("command", choices=("tune", "dev", "test"))
+    ap.add_argument("command", choices=("tune", "dev", "test", "mirror"))
     ap.add_argument("--policy", default="smc-apf",
                     help="a baseline, or (dev and test only) any name sur-eval loads")
     ap.add_argument("--layouts", type=int, default=40, help="dev layouts per level")
     ap.add_argument("--perturbations", type=int, default=5)
-    ap.add_argument("--episodes", type=int, default=3, help="episodes per variant")
+    ap.add_argument("--episodes", type=int, default=3,
+                    help="episodes per variant (mirror: per layout and per mirror image)")
     ap.add_argument("--mirrored", action="store_true",
                     help="dev/tune: add the mirror images of the dev shifts and perturbations")
     ap.add_argument("--conditions", action="store_true",
@@ -378,6 +418,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "test":
         res = evaluate(make, test_episodes(args.episodes), env_id=args.env_id)
         _print_groups(res)
+    elif args.command == "mirror":
+        res = evaluate(make, mirror_episodes(args.perturbations, args.episodes),
+                       env_id=args.env_id)
+        res |= mirror_gaps(res["groups"])
+        for layout, gap in res["gaps"].items():
+            print(f"{layout:28s} {res['groups'][layout + ':plain']['success_rate']:6.1%} "
+                  f"mirrored {res['groups'][layout + ':mirror']['success_rate']:6.1%}"
+                  f"  gap {gap:+.1%}")
+        print(f"success {res['success_rate']:.2%}  mean |gap| {res['mean_abs_gap']:.1%}  "
+              f"largest {res['largest_gap']['gap']:+.1%} ({res['largest_gap']['layout']})")
     else:
         eps = dev_episodes(args.layouts, args.perturbations, args.episodes, args.mirrored,
                            args.conditions)

@@ -33,3 +33,34 @@ def test_a_config_override_naming_no_field_is_refused_by_name(capsys):
         main(["dev", "--policy", "smc-apf", "--set", "avoidance.side.wholeecho=True"])
     assert exc.value.code == 2
     assert "no config field 'wholeecho' in SideConfig" in capsys.readouterr().err
+
+
+def test_mirror_pairs_each_dev_layout_with_its_mirror_image_on_dev_seeds():
+    """The mirror-gap measurement: each paper scenario with obstacles, perturbed with the
+    first dev perturbation seeds, as it is and mirrored, on the same dev episode seeds;
+    no leaderboard seed, no shipped layout (check_dev_episode)."""
+    from eval.tune_baselines import LEADERBOARD_SEEDS, MIRROR_SCENARIOS, mirror_episodes
+
+    eps = mirror_episodes(perturbations=2, episodes=3)
+    assert len(eps) == len(MIRROR_SCENARIOS) * 2 * 2 * 3
+    groups = {}
+    for scenario, seed, group in eps:
+        groups.setdefault(group, []).append((scenario.name, seed))
+        assert seed not in LEADERBOARD_SEEDS
+    for group, rows in groups.items():
+        if group.endswith(":plain"):
+            mirror = groups[group[:-len(":plain")] + ":mirror"]
+            assert [s for _, s in rows] == [s for _, s in mirror]  # the same seeds
+            assert all(m == f"{p}~mirror-y" for (p, _), (m, _) in zip(rows, mirror))
+
+
+def test_mirror_gaps_are_success_minus_the_mirror_images():
+    from eval.tune_baselines import mirror_gaps
+
+    groups = {"a@1:plain": {"success_rate": 0.5}, "a@1:mirror": {"success_rate": 0.9},
+              "b@1:plain": {"success_rate": 1.0}, "b@1:mirror": {"success_rate": 0.9}}
+    res = mirror_gaps(groups)
+    assert res["gaps"] == pytest.approx({"a@1": -0.4, "b@1": 0.1})
+    assert res["mean_abs_gap"] == pytest.approx(0.25)
+    assert res["largest_gap"]["layout"] == "a@1"
+    assert res["success_rate"] == pytest.approx(0.825)
