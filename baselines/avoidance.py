@@ -141,6 +141,9 @@ def _closed_sides(rel, valid, near_idx, course, own, passage, window, band, out)
                 out[i, 0 if lateral > 0 else 1] = True
 
 
+SCAN_ORDERS = ("port", "away", "drift")  # SideConfig.scan_first's values
+
+
 @dataclasses.dataclass(frozen=True)
 class SideConfig:
     """How the avoidance side is chosen (angles rad, times s). There is no default side:
@@ -180,8 +183,8 @@ class SideConfig:
     scan_sweep_s: float = 4.0  # ... or after this long
 
     def __post_init__(self):
-        if self.scan_first not in ("port", "away", "drift"):
-            raise ValueError(f"scan_first must be 'port', 'away' or 'drift', got "
+        if self.scan_first not in SCAN_ORDERS:
+            raise ValueError(f"scan_first must be one of {SCAN_ORDERS}, got "
                              f"{self.scan_first!r}")
 
 
@@ -227,7 +230,7 @@ class SideChooser:
         self.scan_psi0 = np.zeros(n)
         self.scanned = np.zeros(n, dtype=bool)
         self.room = np.zeros((n, 2), dtype=bool)  # the scan saw room to port, starboard
-        self.scan_first = np.ones(n)  # +1: the first sweep turns to port, -1: starboard
+        self.first_sweep = np.ones(n)  # +1: the first sweep turns to port, -1: starboard
 
     def reset(self, mask: np.ndarray) -> None:
         self.side[mask] = 0.0
@@ -247,8 +250,8 @@ class SideChooser:
 
     def _sweep_sign(self) -> np.ndarray:
         """+1 while the sweep turns to port, -1 to starboard (0: not scanning)."""
-        return np.where(self.scan_phase == SCAN_FIRST, self.scan_first,
-                        np.where(self.scan_phase == SCAN_SECOND, -self.scan_first, 0.0))
+        return np.where(self.scan_phase == SCAN_FIRST, self.first_sweep,
+                        np.where(self.scan_phase == SCAN_SECOND, -self.first_sweep, 0.0))
 
     def choose(self, d_left: np.ndarray, d_right: np.ndarray, closed: np.ndarray,
                path_side: np.ndarray, away_side: np.ndarray, psi: np.ndarray,
@@ -304,7 +307,7 @@ class SideChooser:
             first = np.where(drift_side != 0, drift_side, away_side)
         else:
             first = away_side
-        self.scan_first = np.where(start, first, self.scan_first)
+        self.first_sweep = np.where(start, first, self.first_sweep)
         self.scan_t = np.where(start, 0.0, self.scan_t)
         self.scan_psi0 = np.where(start, psi, self.scan_psi0)
         self.room[start] = False

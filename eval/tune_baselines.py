@@ -227,9 +227,9 @@ def mirror_gaps(groups: dict[str, dict]) -> dict[str, Any]:
     """From :func:`evaluate`'s groups of :func:`mirror_episodes`: the mean success, and per
     layout the gap between its success and its mirror image's (a policy without a side
     preference has gaps of sampling noise only), their mean and the largest."""
-    gaps = {g[:-len(":plain")]: groups[g]["success_rate"]
-            - groups[g[:-len(":plain")] + ":mirror"]["success_rate"]
-            for g in groups if g.endswith(":plain")}
+    layouts = [g.removesuffix(":plain") for g in groups if g.endswith(":plain")]
+    gaps = {k: groups[k + ":plain"]["success_rate"] - groups[k + ":mirror"]["success_rate"]
+            for k in layouts}
     worst = max(gaps, key=lambda k: abs(gaps[k]))
     return {"success_rate": float(np.mean([r["success_rate"] for r in groups.values()])),
             "gaps": gaps, "mean_abs_gap": float(np.mean(np.abs(list(gaps.values())))),

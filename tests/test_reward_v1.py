@@ -46,8 +46,8 @@ def episode(scenario, act, seed: int = 0, reset_policy=None):
     return total, outcome
 
 
-def smc_apf(sigma: float = 0.0, surge_scale: float = 1.0, seed: int = 0,
-            name: str = "smc-apf"):
+def controller(sigma: float = 0.0, surge_scale: float = 1.0, seed: int = 0,
+               name: str = "smc-apf"):
     """(reset, act) of SMC-APF (or the controller ``name``) with N(0, sigma) action noise
     and its surge command scaled by ``surge_scale`` (a dawdling controller that runs out
     of time)."""
@@ -86,11 +86,11 @@ def outcomes(scenario) -> dict[str, list[float]]:
     exploration; a few noise seeds), SMC-APF alone and dawdling at 1/4 down to 1/50 of its
     surge, the oracle, holding still, circling and ramming."""
     out: dict[str, list[float]] = {"success": [], "timeout": [], "collision": []}
-    runs = [(smc_apf(sigma=0.6, seed=k), k) for k in range(4)]
-    runs += [(smc_apf(surge_scale=f), 0) for f in (1.0, 0.25, 0.1, 0.05, 0.02)]
+    runs = [(controller(sigma=0.6, seed=k), k) for k in range(4)]
+    runs += [(controller(surge_scale=f), 0) for f in (1.0, 0.25, 0.1, 0.05, 0.02)]
     # a success wherever the layout allows one, whatever SMC-APF's noisy runs draw: the
     # privileged oracle, which knows every obstacle
-    runs += [(smc_apf(name="oracle"), 0)]
+    runs += [(controller(name="oracle"), 0)]
     for (reset, act), seed in runs:
         ret, outcome = episode(scenario, act, seed=seed, reset_policy=reset)
         out[outcome].append(ret)
@@ -111,7 +111,7 @@ def test_success_beats_timeout_beats_collision(scenario):
 def test_timeout_far_along_returns_more_than_one_at_the_start():
     short = load_scenario("table3").to_dict()
     short.update(name="table3_short", time_limit_s=9.0)  # SMC-APF gets about half way
-    reset, act = smc_apf()
+    reset, act = controller()
     far, far_outcome = episode(short, act, reset_policy=reset)
     still, still_outcome = episode(short, hold_still)
     assert far_outcome == still_outcome == "timeout"
@@ -134,7 +134,7 @@ def test_path_error_is_not_charged_while_an_obstacle_is_active():
     within the activation radius, path error again once it is behind."""
     env = gym.make(ENV_ID, scenario="table3")
     obs, info = env.reset(seed=0)
-    reset, act = smc_apf()
+    reset, act = controller()
     reset(obs, info, env.unwrapped.scenario)
     active, inactive = [], []
     while True:
