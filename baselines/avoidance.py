@@ -111,27 +111,46 @@ def echo_turns(course: np.ndarray, rel: np.ndarray, valid: np.ndarray, group: np
     return d_left, d_right
 
 
-def closed_sides(rel: np.ndarray, valid: np.ndarray, near_idx: np.ndarray,
+def echo_centre(rel: np.ndarray, valid: np.ndarray, group: np.ndarray, idx: np.ndarray,
+                vertical_band_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The centre [n, 3] (mean offset from the robot) of the stored points of the echo
+    that stored point ``idx`` [n] (``group`` [n, K]: the echo of each point), within the
+    vertical band, and those points [n, K] (bool). An echo is stored as an arc across the
+    beam's cone, symmetric about the beam: its centre is where the echo most likely came
+    from, and unlike one of its points it does not pick a side of the beam."""
+    rows = np.arange(rel.shape[0])
+    if not rel.shape[1]:
+        return np.zeros((rel.shape[0], 3)), np.zeros(rel.shape[:2], dtype=bool)
+    same = (valid & (group == group[rows, idx][:, None])
+            & (np.abs(rel[..., 2]) < vertical_band_m))
+    count = same.sum(axis=1)
+    centre = (rel * same[..., None]).sum(axis=1) / np.maximum(count, 1)[:, None]
+    return np.where((count > 0)[:, None], centre, rel[rows, idx]), same
+
+
+def closed_sides(rel: np.ndarray, valid: np.ndarray, ref_rel: np.ndarray,
                  course: np.ndarray, own_width_m: float, passage_m: float, window_m: float,
                  vertical_band_m: float) -> np.ndarray:
-    """[n, 2] bool: is the port (0) / starboard (1) side of point ``near_idx`` (the
-    controllers pass the blocking point of :func:`tangent_deflection`) closed?
+    """[n, 2] bool: is the port (0) / starboard (1) side of the obstacle at ``ref_rel``
+    [n, 3] (from the robot; the controllers pass the blocking point of
+    :func:`tangent_deflection`, or its echo's centre) closed?
     A side is closed when another point lies on it, laterally (across the course)
     between ``own_width_m`` and ``passage_m`` from that point and within ``window_m``
     of it along the course (walls, a second obstacle)."""
     out = np.zeros((rel.shape[0], 2), dtype=bool)
     if rel.shape[1]:
-        _closed_sides(rel, valid, near_idx, np.ascontiguousarray(course, dtype=float),
+        _closed_sides(rel, valid, np.ascontiguousarray(ref_rel, dtype=float),
+                      np.ascontiguousarray(course, dtype=float),
                       float(own_width_m), float(passage_m), float(window_m),
                       float(vertical_band_m), out)
     return out
 
 
 @numba.njit(cache=True)
-def _closed_sides(rel, valid, near_idx, course, own, passage, window, band, out):
+def _closed_sides(rel, valid, ref, course, own, passage, window, band, out):
     for i in range(rel.shape[0]):
         c, s = np.cos(course[i]), np.sin(course[i])
-        nx, ny = rel[i, near_idx[i], 0], rel[i, near_idx[i], 1]
+        nx, ny = ref[i, 0], ref[i, 1]
         for k in range(rel.shape[1]):
             if not valid[i, k] or abs(rel[i, k, 2]) >= band:
                 continue
@@ -168,19 +187,28 @@ class SideConfig:
     open_echo_m: float = 0.8
     no_room_rad: float = 0.5 * np.pi  # the extra cost of a side where the sweep saw none
     # look around before choosing when the map does not show which side is free: yaw
-    # this far to port, then to starboard (0: never); walls echo only near normal
-    # incidence (22.5 deg cone), so seeing a wall beside the path needs about 70 deg
+    # this far to one side, then to the other (``scan_first``; 0: never); walls echo
+    # only near normal incidence (22.5 deg cone), so seeing a wall beside the path needs
+    # about 70 deg
     scan_rad: float = 1.4
     scan_tolerance_rad: float = 0.15  # a sweep ends this near its heading ...
     # which way the look round turns first: "port" (always, the order until the eighteenth
-    # session: a side preference, since success then depends on the mirror image); "away":
-    # away from the blocking point (rule 5's side, a coin on an exact tie); "drift": to the
-    # side the estimated disturbance pushes the robot towards, if it pushes across the
-    # heading by ``drift_side_mps2`` or more (the side it will drift into while it looks),
-    # else "away"
-    scan_first: Literal["port", "away", "drift"] = "port"
+    # session, and PID's and FC's until the nineteenth: a side preference, since success
+    # then depends on the mirror image); "away": away from the blocking point (rule 5's
+    # side, a coin on an exact tie); "drift": to the side the estimated disturbance pushes
+    # the robot towards, if it pushes across the heading by ``drift_side_mps2`` or more
+    # (the side it will drift into while it looks), else "away" (a controller without a
+    # disturbance estimate: always "away")
+    scan_first: Literal["port", "away", "drift"] = "drift"
     drift_side_mps2: float = 0.005  # about the drag of a 0.03 m/s current on the hull
     scan_sweep_s: float = 4.0  # ... or after this long
+    # the side rules (the closed sides, the target side, away) see the blocking obstacle
+    # as the centre of its echo's stored arc, and the closed sides only other echoes'
+    # points; False: as the stored point nearest the robot, which on a head-on first echo
+    # (an arc symmetric about the course) was one end of the arc picked by storage order,
+    # the starboard end: "away" and the target side then said port, on the mirror image
+    # too (until the nineteenth session)
+    echo_centre: bool = True
 
     def __post_init__(self):
         if self.scan_first not in SCAN_ORDERS:

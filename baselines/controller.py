@@ -43,6 +43,7 @@ from baselines.avoidance import (
     SideChooser,
     SideConfig,
     closed_sides,
+    echo_centre,
     echo_turns,
     nearest_point,
     tangent_deflection,
@@ -324,7 +325,12 @@ class GuidedController(Policy):
 
         near_rel, nearest_rel = offset(block_idx), offset(nearest_idx)
         sc = self.sides.cfg
-        closed = closed_sides(rel, valid & av.react, block_idx, course, sc.own_width_m,
+        others = valid & av.react
+        if sc.echo_centre:
+            near_rel, same = echo_centre(rel, valid, self.memory.group, block_idx,
+                                         av.vertical_band_m)
+            others &= ~same
+        closed = closed_sides(rel, others, near_rel, course, sc.own_width_m,
                               2.0 * av.r_a_m, sc.gap_window_m, av.vertical_band_m)
         view = None
         # only a robot that something blocks and that has no side yet may choose afresh

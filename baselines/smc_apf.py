@@ -98,10 +98,10 @@ def sliding_acceleration(z1: np.ndarray, z1_dot: np.ndarray, ref_ddot: np.ndarra
 #: than the other (tuned on the dev set, docs/baselines.md; the shared default 1.2 let the
 #: robot switch back and forth where the path passes a post on its narrow side), and a
 #: fresh choice weighs the blocking echo's whole arc (chosen on the dev set's currents,
-#: twelfth session: a robot drifted off the arc's centre chose on its near end), and the
-#: look round turns first to the side the current pushes it to, else away from the blocking
-#: point (eighteenth session: always to port first made success depend on the mirror)
-SIDES = SideConfig(switch_rad=2.0, whole_echo=True, scan_first="drift")
+#: twelfth session: a robot drifted off the arc's centre chose on its near end); the look
+#: round turns first to the side the current pushes it to, else away from the blocking
+#: echo (the shared defaults since the nineteenth session; SMC-APF's since the eighteenth)
+SIDES = SideConfig(switch_rad=2.0, whole_echo=True)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -10,6 +10,7 @@ from baselines.avoidance import (
     SideConfig,
     apf_repulsion,
     closed_sides,
+    echo_centre,
     echo_turns,
     tangent_deflection,
 )
@@ -77,7 +78,7 @@ def test_closed_sides_sees_a_wall_beside_the_obstacle():
     # course +x; the obstacle point 1 m ahead; a wall point 0.6 m to starboard of it
     rel = np.array([[[1.0, 0.0, 0.0], [1.1, -0.6, 0.0], [0.9, 0.2, 0.0]]])
     valid = np.ones((1, 3), dtype=bool)
-    out = closed_sides(rel, valid, np.array([0]), np.array([0.0]), 0.35, 0.9, 1.2, 0.45)
+    out = closed_sides(rel, valid, rel[:, 0], np.array([0.0]), 0.35, 0.9, 1.2, 0.45)
     assert out.tolist() == [[False, True]]  # the point at +0.2 is the obstacle itself
 
 
@@ -91,9 +92,9 @@ def test_the_side_rules_read_the_blocking_point_not_a_nearer_wall_beside():
     assert block.tolist() == [1]
     # seen from the post, the wall closes starboard; seen from the wall, the post would
     # "close" port, which mirrored the choice into the wall on the mirror image
-    assert closed_sides(rel, valid, block, course, 0.35, 0.9, 1.2, 0.45).tolist() == [
+    assert closed_sides(rel, valid, rel[:, block[0]], course, 0.35, 0.9, 1.2, 0.45).tolist() == [
         [False, True]]
-    assert closed_sides(rel, valid, np.array([0]), course, 0.35, 0.9, 1.2, 0.45).tolist() == [
+    assert closed_sides(rel, valid, rel[:, 0], course, 0.35, 0.9, 1.2, 0.45).tolist() == [
         [True, False]]
     # nothing in the way: none (the controllers fall back to the nearest point)
     assert tangent_deflection(np.array([np.pi]), rel, valid, 0.45, 1.1, 0.45)[2].tolist() == [-1]
@@ -236,3 +237,25 @@ def test_the_dev_set_shares_nothing_with_the_test_set():
         check_dev_episode(load_suite("procedural-medium").specs[0], 90000)
     check_dev_episode(load_suite("dev").specs[0], 90000)  # the dev suite's own: allowed
     assert 1005 in LEADERBOARD_SEEDS
+
+
+def test_echo_centre_is_the_middle_of_the_echo_arc_not_one_of_its_ends():
+    # one echo 0.8 m dead ahead, stored as its 5-point arc across the 22.5 deg cone, and
+    # a wall point of another echo; the ends of the arc are tied for the nearest point
+    half = np.radians(22.5)
+    arc = [[0.8 * np.cos(a), 0.8 * np.sin(a), 0.0] for a in np.linspace(-half, half, 5)]
+    rel = np.array([arc + [[1.0, -0.7, 0.0]]])
+    valid = np.ones((1, 6), dtype=bool)
+    group = np.array([[3, 3, 3, 3, 3, 4]])
+    block = tangent_deflection(np.array([0.0]), rel, valid, 0.45, 1.1, 0.45)[2]
+    assert block.tolist() == [0]  # the starboard end, by storage order alone
+    centre, same = echo_centre(rel, valid, group, block, 0.45)
+    assert abs(centre[0, 1]) < 1e-12  # on the beam's axis: no side
+    np.testing.assert_allclose(centre[0, 0], 0.8 * np.mean(np.cos(np.linspace(-half, half, 5))))
+    assert same.tolist() == [[True] * 5 + [False]]
+    # its closed sides: the other echo's point closes starboard; seen from the arc's
+    # starboard end the arc's own port end (0.61 m across) "closed" port
+    assert closed_sides(rel, valid & ~same, centre, np.array([0.0]), 0.35, 0.9, 1.2,
+                        0.45).tolist() == [[False, True]]
+    assert closed_sides(rel, valid, rel[:, 0], np.array([0.0]), 0.35, 0.9, 1.2,
+                        0.45)[0, 0]

@@ -306,6 +306,32 @@ def test_the_look_round_turns_first_to_the_drift_side_else_away_from_the_point()
         SideConfig(scan_first="starboard")
 
 
+def test_a_head_on_first_echo_gives_no_side_by_the_order_of_its_stored_points():
+    """table3: the post dead ahead of the start. Its first echo is stored as an arc
+    symmetric about the course, and the point the side rules read was the arc's end
+    stored first, its starboard end: "away" then said port on every seed, and on the
+    mirror image too. Seen by the arc's centre, the tie is the sensor noise's coin."""
+    from baselines.base import make_configured
+
+    def first_sweeps(config: dict) -> set[float]:
+        scenario, out = load_scenario("table3"), set()
+        for seed in range(90000, 90012):
+            policy = make_configured("pid", config)
+            env = gym.make(ENV_ID, scenario=scenario)
+            obs, info = env.reset(seed=seed)
+            policy.reset(obs[None], [info], [scenario])
+            for _ in range(50):
+                obs = env.step(policy.act(obs[None])[0])[0]
+                if policy.sides.scanning[0]:
+                    break
+            assert policy.sides.scanning[0]
+            out.add(float(policy.sides.first_sweep[0]))
+        return out
+
+    assert first_sweeps({"avoidance.side.echo_centre": False}) == {1.0}  # port, always
+    assert first_sweeps({}) == {1.0, -1.0}
+
+
 def test_past_lane_marks_points_beyond_a_passed_movers_lane_only_while_crossing_it():
     """Encounter.past_lane: True only for robots in a hurry (crossing the lane of a mover
     just let pass) whose point lies lane_depth_m or more past the place the mover was

@@ -38,3 +38,13 @@ def test_no_baseline_prefers_a_side_on_table3(name):
     base = load_scenario("table3")
     original, mirror = _successes(name, [base, mirrored(base)])
     assert abs(mirror - original) <= 2, (original, mirror)
+
+
+def test_pid_prefers_no_side_where_the_mover_crosses():
+    """case3_moving: PID has no moving-obstacle logic, and its look round turned to port
+    first: 3 of these 4 dev episodes succeeded as shipped and none on the mirror image,
+    a success that came from the side preference (docs/baselines.md, nineteenth
+    session); without it, 1 and 0."""
+    base = load_scenario("case3_moving")
+    original, mirror = _successes("pid", [base, mirrored(base)])
+    assert abs(mirror - original) <= 1, (original, mirror)
