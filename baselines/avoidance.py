@@ -118,14 +118,26 @@ def echo_centre(rel: np.ndarray, valid: np.ndarray, group: np.ndarray, idx: np.n
     vertical band, and those points [n, K] (bool). An echo is stored as an arc across the
     beam's cone, symmetric about the beam: its centre is where the echo most likely came
     from, and unlike one of its points it does not pick a side of the beam."""
-    rows = np.arange(rel.shape[0])
-    if not rel.shape[1]:
-        return np.zeros((rel.shape[0], 3)), np.zeros(rel.shape[:2], dtype=bool)
-    same = (valid & (group == group[rows, idx][:, None])
-            & (np.abs(rel[..., 2]) < vertical_band_m))
-    count = same.sum(axis=1)
-    centre = (rel * same[..., None]).sum(axis=1) / np.maximum(count, 1)[:, None]
-    return np.where((count > 0)[:, None], centre, rel[rows, idx]), same
+    n = rel.shape[0]
+    centre, same = np.zeros((n, 3)), np.zeros(rel.shape[:2], dtype=bool)
+    if rel.shape[1]:
+        _echo_centre(rel, valid, group, np.ascontiguousarray(idx, dtype=np.int64),
+                     float(vertical_band_m), centre, same)
+    return centre, same
+
+
+@numba.njit(cache=True)
+def _echo_centre(rel, valid, group, idx, band, centre, same):
+    for i in range(rel.shape[0]):
+        g, count = group[i, idx[i]], 0
+        for k in range(rel.shape[1]):
+            if valid[i, k] and group[i, k] == g and abs(rel[i, k, 2]) < band:
+                same[i, k] = True
+                count += 1
+                for a in range(3):
+                    centre[i, a] += rel[i, k, a]
+        for a in range(3):
+            centre[i, a] = centre[i, a] / count if count else rel[i, idx[i], a]
 
 
 def closed_sides(rel: np.ndarray, valid: np.ndarray, ref_rel: np.ndarray,
