@@ -86,17 +86,40 @@ def make_policy(name: str, **kwargs: Any) -> Policy:
     return factory(**kwargs)
 
 
-def replace_path(config: Any, path: str, value: Any) -> Any:
+def _check_scalar(path: str, current: Any, value: Any) -> None:
+    """A ``ValueError`` naming ``path`` if ``value`` cannot stand for the scalar
+    ``current`` (bool for bool, a number but no bool for a float, an int for an int, a
+    str for a str; None where either is None: fields switched off by None)."""
+    if current is None or value is None:
+        return
+    if isinstance(current, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(current, int):
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif isinstance(current, float):
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+    elif isinstance(current, str):
+        ok = isinstance(value, str)
+    else:
+        return
+    if not ok:
+        raise ValueError(f"config field {path!r} is a {type(current).__name__}, got "
+                         f"{value!r}")
+
+
+def replace_path(config: Any, path: str, value: Any, _done: str = "") -> Any:
     """``config`` (nested frozen dataclasses) with the field at dotted ``path`` set; an
-    unknown field is a ``ValueError`` naming it."""
+    unknown field, or a value of the wrong kind for a scalar field
+    (:func:`_check_scalar`), is a ``ValueError`` naming it."""
     head, _, rest = path.partition(".")
     if not dataclasses.is_dataclass(config) or head not in {
             f.name for f in dataclasses.fields(config)}:
         raise ValueError(f"no config field {head!r} in {type(config).__name__}")
     if not rest:
+        _check_scalar(_done + head, getattr(config, head), value)
         return dataclasses.replace(config, **{head: value})
     return dataclasses.replace(config, **{head: replace_path(getattr(config, head), rest,
-                                                             value)})
+                                                             value, f"{_done}{head}.")})
 
 
 def make_configured(name: str, overrides: dict[str, Any] | None = None) -> Policy:

@@ -387,7 +387,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="dev/tune: add the mirror image in the dev currents and pools")
     ap.add_argument("--budget", type=int, default=40, help="evaluations (tune)")
     ap.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                    help="override a config field (dotted path, Python literal), dev/test")
+                    help="override a config field (dotted path, a Python literal of the "
+                         "field's kind), dev/test/mirror")
     ap.add_argument("--out", help="write the result as JSON")
     ap.add_argument("--env-id", choices=ENV_IDS, default=ENV_ID,
                     help="the env version the episodes run on (default: %(default)s)")

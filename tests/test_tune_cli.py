@@ -35,6 +35,28 @@ def test_a_config_override_naming_no_field_is_refused_by_name(capsys):
     assert "no config field 'wholeecho' in SideConfig" in capsys.readouterr().err
 
 
+def test_a_config_override_of_the_wrong_kind_is_refused_by_name(capsys):
+    """A string for a switch was taken as true (any non-empty string is truthy)."""
+    with pytest.raises(SystemExit) as exc:
+        main(["dev", "--policy", "smc-apf", "--set", "avoidance.side.echo_centre='no'"])
+    assert exc.value.code == 2
+    assert "config field 'avoidance.side.echo_centre' is a bool, got 'no'" in \
+        capsys.readouterr().err
+
+
+def test_config_overrides_take_numbers_for_floats_and_none_for_switched_off_fields():
+    from baselines.base import make_configured
+
+    policy = make_configured("smc-apf", {"hold_drift_band_m": 0,
+                                         "avoidance.vertical.follow_push_mps2": None})
+    assert policy.cfg.hold_drift_band_m == 0
+    assert policy.cfg.avoidance.vertical.follow_push_mps2 is None
+    for path, value in (("hold_drift_band_m", True), ("avoidance.side.scan_first", 1),
+                        ("avoidance.memory.capacity", 64.0)):
+        with pytest.raises(ValueError, match=f"config field '{path}'"):
+            make_configured("smc-apf", {path: value})
+
+
 def test_mirror_pairs_each_dev_layout_with_its_mirror_image_on_dev_seeds():
     """The mirror-gap measurement: each paper scenario with obstacles, perturbed with the
     first dev perturbation seeds, as it is and mirrored, on the same dev episode seeds;
