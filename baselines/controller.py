@@ -323,13 +323,17 @@ class GuidedController(Policy):
         def offset(idx: np.ndarray) -> np.ndarray:  # point idx[i] of robot i, from it
             return rel[np.arange(dec.n), idx] if rel.shape[1] else np.zeros((dec.n, 3))
 
-        near_rel, nearest_rel = offset(block_idx), offset(nearest_idx)
+        nearest_rel = offset(nearest_idx)
         sc = self.sides.cfg
+        # what the side rules read as the blocking obstacle, and the points that may close
+        # its sides (with echo_centre: the other echoes' only)
         others = valid & av.react
         if sc.echo_centre:
             near_rel, same = echo_centre(rel, valid, self.memory.group, block_idx,
                                          av.vertical_band_m)
             others &= ~same
+        else:
+            near_rel = offset(block_idx)
         closed = closed_sides(rel, others, near_rel, course, sc.own_width_m,
                               2.0 * av.r_a_m, sc.gap_window_m, av.vertical_band_m)
         view = None
